@@ -1,0 +1,603 @@
+//! Tube/support contact: the single-point model (SPCM) and the finite-width
+//! edge + segment model of HWD05 Sect. 2.1-2.2, with friction.
+//!
+//! A [`SupportContact`] owns the contact nodes of one support: the principal
+//! contact node (PCN) alone for the point model, the PCN and its neighbours
+//! for the finite-width model. It maps the displacements and velocities of
+//! those nodes' DOFs (6 per node, layout of [`crate::tube`]) to generalized
+//! contact forces on the same DOFs, which the integrator projects on the
+//! modes.
+//!
+//! Bars. Each bar has an outward normal n in the y-z plane and a clearance C;
+//! the tube touches it when its displacement along n exceeds C. The
+//! tangential direction is t = e_x x n. A drilled hole is a single surface
+//! whose normal follows the tube's lateral displacement.
+//!
+//! Contact point kinematics. Friction acts at the tube surface, at radius R
+//! along n: the sliding velocity is `v_t = d_t' + R rx'` (tangential) and
+//! `v_a = ux' - R s_n'` (axial), where s_n is the bending slope along n; the
+//! friction force `[f_t, f_a]` then loads the lateral DOF along t, the torsion
+//! DOF with `R f_t` and the slope along n with the moment `-R f_a`. These maps
+//! are power-consistent: the friction power is exactly `f . v_slide`.
+//!
+//! Point model: penetration `delta = d_n - C` at the PCN, normal force
+//! `F = K delta (1 + 1.5 alpha delta')`, clipped at `F >= 0` (Hunt & Crossley).
+//!
+//! Finite-width model: the support covers `[x_A - w/2, x_A + w/2]`. On each
+//! side of the PCN (the elements left and right of it) and for each bar:
+//! edge contact ([`edge`]) when the PCN does not penetrate, the tube heads
+//! into the bar beyond the support edge and the edge point B penetrates;
+//! otherwise segment contact ([`segment`]) over the part of the support
+//! extent where the interpolated penetration is positive. Both sides act at
+//! once and are summed.
+//!
+//! Friction per contact slot (one per bar and contact kind and side) uses the
+//! laws of [`crate::friction`]. Force-balance sticking forces of all stick
+//! candidates of one support are solved together from the step flexibility
+//! `G` (contact DOF displacement per unit contact force within one Newmark
+//! step), so that the sliding velocity of every sticking contact vanishes at
+//! the end of the step.
+
+pub mod edge;
+pub mod segment;
+
+use crate::case::{ContactModel, Friction, Support, SupportGeometry};
+use crate::friction::{self, FrictionSlot, FrictionTrial};
+use crate::tube::{Dof, Tube, DOF_PER_NODE};
+use segment::{LoadWeights, LocalElement};
+
+/// Largest number of contact DOFs of one support (three nodes).
+pub const MAX_SUPPORT_DOFS: usize = 3 * DOF_PER_NODE;
+
+/// Kind of a tube/support contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactType {
+    /// Single-point contact at the support node (SPCM).
+    #[default]
+    Point,
+    /// Segment (line) contact over part of the support width.
+    Segment,
+    /// Edge (inter-nodal point) contact at a support edge.
+    Edge,
+}
+
+impl ContactType {
+    /// All kinds, in output order.
+    pub const ALL: [ContactType; 3] = [ContactType::Point, ContactType::Segment, ContactType::Edge];
+    /// Name used in outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ContactType::Point => "point",
+            ContactType::Segment => "segment",
+            ContactType::Edge => "edge",
+        }
+    }
+    /// Index into [`ContactType::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// What one contact slot did in the last evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlotOutput {
+    /// Kind of contact.
+    pub kind: ContactType,
+    /// Normal force (N), >= 0.
+    pub normal_n: f64,
+    /// Friction force on the tube `[f_t, f_a]` (N).
+    pub friction_n: [f64; 2],
+    /// Sliding velocity of the contact point `[v_t, v_a]` (m/s).
+    pub slide_velocity: [f64; 2],
+    /// Contact point position `[t, a]` (m), for the spring-damper anchor.
+    pub position: [f64; 2],
+    /// The contact is in adherence.
+    pub sticking: bool,
+    /// Segment contact length b (m); 0 for point and edge.
+    pub length_m: f64,
+    /// Elastic energy stored in the contact spring (J).
+    pub energy_j: f64,
+}
+
+/// Sliding-velocity map of one contact: rows `t` and `a` over the
+/// support's contact DOFs.
+type KinematicRows = [[f64; MAX_SUPPORT_DOFS]; 2];
+
+/// One side of a finite-width support: the element next to the PCN.
+#[derive(Debug, Clone, Copy)]
+struct Side {
+    /// Support-local node index of the element's first node (xi = 0).
+    node0: usize,
+    /// Element length (m).
+    le: f64,
+    /// Support extent on the element, in xi.
+    xi_lo: f64,
+    xi_hi: f64,
+    /// Support edge on this element, in xi, and the outward direction.
+    xi_edge: f64,
+    outward: f64,
+}
+
+/// Runtime state of one support's contact.
+#[derive(Debug, Clone)]
+pub struct SupportContact {
+    /// Support name.
+    pub name: String,
+    /// Principal contact node (tube node index).
+    pub node: usize,
+    /// Contact nodes (tube node indices), in increasing order.
+    pub nodes: Vec<usize>,
+    /// Axial position of the PCN (m).
+    pub x_m: f64,
+    geometry: SupportGeometry,
+    model: ContactModel,
+    stiffness: f64,
+    alpha: f64,
+    friction: Friction,
+    radius: f64,
+    /// Support-local index of the PCN in `nodes`.
+    pcn: usize,
+    sides: Vec<Side>,
+    /// Step flexibility block of this support (n x n, row major).
+    flex: Vec<f64>,
+    slots: Vec<FrictionSlot>,
+    outputs: Vec<SlotOutput>,
+    rows: Vec<KinematicRows>,
+    candidates: Vec<usize>,
+    scratch: Vec<f64>,
+}
+
+/// Number of slots per surface: point model 1; finite width 4
+/// (segment left, segment right, edge left, edge right).
+fn slots_per_surface(model: &ContactModel) -> usize {
+    match model {
+        ContactModel::Point => 1,
+        ContactModel::FiniteWidth { .. } => 4,
+    }
+}
+
+fn n_surfaces(geometry: &SupportGeometry) -> usize {
+    match geometry {
+        SupportGeometry::DrilledHole { .. } => 1,
+        SupportGeometry::Bars(b) => b.len(),
+    }
+}
+
+impl SupportContact {
+    /// Build the runtime contact of `support` on `tube`.
+    ///
+    /// The case must have been validated: the node exists and, for the
+    /// finite-width model, half the width fits in each adjacent element.
+    pub fn new(tube: &Tube, support: &Support) -> SupportContact {
+        let a = support.node;
+        let xa = tube.node_x_m[a];
+        let (nodes, pcn, sides) = match support.model {
+            ContactModel::Point => (vec![a], 0, Vec::new()),
+            ContactModel::FiniteWidth { width_m, .. } => {
+                let mut nodes = Vec::new();
+                let mut sides = Vec::new();
+                let half = 0.5 * width_m;
+                if a > 0 {
+                    nodes.push(a - 1);
+                }
+                let pcn = nodes.len();
+                nodes.push(a);
+                if a + 1 < tube.n_nodes() {
+                    nodes.push(a + 1);
+                }
+                if a > 0 {
+                    let le = xa - tube.node_x_m[a - 1];
+                    let xi = (1.0 - half / le).max(0.0);
+                    sides.push(Side {
+                        node0: pcn - 1,
+                        le,
+                        xi_lo: xi,
+                        xi_hi: 1.0,
+                        xi_edge: xi,
+                        outward: -1.0,
+                    });
+                }
+                if a + 1 < tube.n_nodes() {
+                    let le = tube.node_x_m[a + 1] - xa;
+                    let xi = (half / le).min(1.0);
+                    sides.push(Side {
+                        node0: pcn,
+                        le,
+                        xi_lo: 0.0,
+                        xi_hi: xi,
+                        xi_edge: xi,
+                        outward: 1.0,
+                    });
+                }
+                (nodes, pcn, sides)
+            }
+        };
+        let nd = nodes.len() * DOF_PER_NODE;
+        let n_slots = n_surfaces(&support.geometry) * slots_per_surface(&support.model);
+        SupportContact {
+            name: support.name.clone(),
+            node: a,
+            x_m: xa,
+            nodes,
+            geometry: support.geometry.clone(),
+            model: support.model,
+            stiffness: support.contact_stiffness_n_per_m,
+            alpha: support.damping_alpha_s_per_m,
+            friction: support.friction,
+            radius: tube.outer_radius_m(),
+            pcn,
+            sides,
+            flex: vec![0.0; nd * nd],
+            slots: vec![FrictionSlot::default(); n_slots],
+            outputs: vec![SlotOutput::default(); n_slots],
+            rows: vec![[[0.0; MAX_SUPPORT_DOFS]; 2]; n_slots],
+            candidates: Vec::with_capacity(n_slots),
+            scratch: vec![0.0; 4 * nd],
+        }
+    }
+
+    /// Number of contact DOFs (6 per contact node).
+    pub fn n_dofs(&self) -> usize {
+        self.nodes.len() * DOF_PER_NODE
+    }
+
+    /// Global tube DOF indices of the contact DOFs, in support order.
+    pub fn global_dofs(&self) -> Vec<usize> {
+        self.nodes
+            .iter()
+            .flat_map(|&n| Dof::ALL.iter().map(move |&d| crate::tube::dof_index(n, d)))
+            .collect()
+    }
+
+    /// Support-local offset of the PCN's DOFs.
+    pub fn pcn_offset(&self) -> usize {
+        self.pcn * DOF_PER_NODE
+    }
+
+    /// Set the step flexibility block (n x n, row major).
+    pub fn set_flexibility(&mut self, flex: &[f64]) {
+        self.flex.copy_from_slice(flex);
+    }
+
+    /// Outputs of the last evaluation, one per slot.
+    pub fn outputs(&self) -> &[SlotOutput] {
+        &self.outputs
+    }
+
+    /// Reset the friction memory (start of a run).
+    pub fn reset(&mut self) {
+        for s in &mut self.slots {
+            *s = FrictionSlot::default();
+        }
+        for o in &mut self.outputs {
+            *o = SlotOutput::default();
+        }
+    }
+
+    /// Evaluate the contact forces for trial displacements `u` and
+    /// velocities `v` of the contact DOFs, writing the generalized forces on
+    /// the tube into `f` (overwritten).
+    ///
+    /// `f_prev` is the force of the previous pseudo-force iteration (the one
+    /// `u`, `v` were computed with) and `two_over_dt` the Newmark velocity
+    /// factor; both serve the force-balance sticking solve.
+    pub fn evaluate(
+        &mut self,
+        u: &[f64],
+        v: &[f64],
+        f_prev: &[f64],
+        two_over_dt: f64,
+        f: &mut [f64],
+    ) {
+        let nd = self.n_dofs();
+        f[..nd].iter_mut().for_each(|x| *x = 0.0);
+        for o in &mut self.outputs {
+            *o = SlotOutput::default();
+        }
+        self.candidates.clear();
+        let n_surf = n_surfaces(&self.geometry);
+        for s in 0..n_surf {
+            match self.model {
+                ContactModel::Point => self.point_normal(s, u, v, f),
+                ContactModel::FiniteWidth {
+                    gap_stiffness_n_per_m2,
+                    ..
+                } => self.width_normal(s, gap_stiffness_n_per_m2, u, v, f),
+            }
+        }
+        // friction: known forces first, then the joint stick solve
+        for k in 0..self.outputs.len() {
+            let out = self.outputs[k];
+            if out.normal_n <= 0.0 {
+                continue;
+            }
+            let rows = &self.rows[k];
+            let vs = [dot(&rows[0][..nd], v), dot(&rows[1][..nd], v)];
+            let pos = [dot(&rows[0][..nd], u), dot(&rows[1][..nd], u)];
+            self.outputs[k].slide_velocity = vs;
+            self.outputs[k].position = pos;
+            let outcome = friction::trial(&self.friction, &self.slots[k], out.normal_n, vs, pos);
+            friction::latch(&self.friction, &mut self.slots[k], &outcome);
+            match outcome {
+                FrictionTrial::Force { force, sticking } => {
+                    self.outputs[k].friction_n = force;
+                    self.outputs[k].sticking = sticking;
+                    add_rows(rows, force, &mut f[..nd]);
+                }
+                FrictionTrial::StickCandidate => self.candidates.push(k),
+            }
+        }
+        if !self.candidates.is_empty() {
+            self.solve_stick(v, f_prev, two_over_dt, f);
+        }
+    }
+
+    /// Force-balance sticking forces: all candidates of this support at once.
+    fn solve_stick(&mut self, v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
+        let nd = self.n_dofs();
+        let nc = self.candidates.len();
+        // velocity the contact DOFs would have with the forces known so far:
+        // v + (2/dt) G (f - f_prev)
+        let (vel, rest) = self.scratch.split_at_mut(nd);
+        let df = &mut rest[..nd];
+        for i in 0..nd {
+            df[i] = f[i] - f_prev[i];
+        }
+        for i in 0..nd {
+            vel[i] = v[i] + two_over_dt * dot(&self.flex[i * nd..(i + 1) * nd], df);
+        }
+        let m = 2 * nc;
+        let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
+        let mut b = nalgebra::DVector::<f64>::zeros(m);
+        let mut gp = vec![0.0; nd];
+        for (cb, &kb) in self.candidates.iter().enumerate() {
+            for s in 0..2 {
+                let rb = &self.rows[kb][s];
+                for i in 0..nd {
+                    gp[i] = dot(&self.flex[i * nd..(i + 1) * nd], &rb[..nd]);
+                }
+                for (ca, &ka) in self.candidates.iter().enumerate() {
+                    for r in 0..2 {
+                        a[(2 * ca + r, 2 * cb + s)] =
+                            two_over_dt * dot(&self.rows[ka][r][..nd], &gp);
+                    }
+                }
+            }
+        }
+        for (ca, &ka) in self.candidates.iter().enumerate() {
+            for r in 0..2 {
+                b[2 * ca + r] = -dot(&self.rows[ka][r][..nd], vel);
+            }
+        }
+        // components whose velocity no retained mode can change carry no
+        // sticking force
+        let dmax = (0..m).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
+        let active: Vec<usize> = (0..m)
+            .filter(|&i| a[(i, i)].abs() > 1e-12 * dmax && dmax > 0.0)
+            .collect();
+        let mut lambda = vec![0.0; m];
+        if !active.is_empty() {
+            let ar = nalgebra::DMatrix::from_fn(active.len(), active.len(), |i, j| {
+                a[(active[i], active[j])]
+            });
+            let br = nalgebra::DVector::from_fn(active.len(), |i, _| b[active[i]]);
+            if let Some(x) = ar.lu().solve(&br) {
+                for (i, &ai) in active.iter().enumerate() {
+                    lambda[ai] = x[i];
+                }
+            }
+        }
+        for (c, &k) in self.candidates.iter().enumerate() {
+            let fn_n = self.outputs[k].normal_n;
+            let (force, sticking) =
+                friction::resolve_stick(&self.friction, fn_n, [lambda[2 * c], lambda[2 * c + 1]]);
+            self.outputs[k].friction_n = force;
+            self.outputs[k].sticking = sticking;
+            let rows = self.rows[k];
+            add_rows(&rows, force, &mut f[..nd]);
+        }
+    }
+
+    /// Commit the friction memory after a converged step.
+    pub fn commit(&mut self) {
+        for (slot, out) in self.slots.iter_mut().zip(&self.outputs) {
+            friction::commit(
+                &self.friction,
+                slot,
+                out.normal_n,
+                out.slide_velocity,
+                out.position,
+                out.friction_n,
+                out.sticking,
+            );
+        }
+    }
+
+    /// Surface `s`: outward normal `(n_y, n_z)` and clearance for a trial
+    /// lateral displacement `(dy, dz)` (used by the drilled hole).
+    fn surface(&self, s: usize, dy: f64, dz: f64) -> Option<([f64; 2], f64)> {
+        match &self.geometry {
+            SupportGeometry::DrilledHole { clearance_m } => {
+                let r = (dy * dy + dz * dz).sqrt();
+                if r <= 0.0 {
+                    None
+                } else {
+                    Some(([dy / r, dz / r], *clearance_m))
+                }
+            }
+            SupportGeometry::Bars(bars) => {
+                let b = bars[s];
+                Some((
+                    [b.normal_angle_rad.cos(), b.normal_angle_rad.sin()],
+                    b.clearance_m,
+                ))
+            }
+        }
+    }
+
+    /// Point model normal force on surface `s`.
+    fn point_normal(&mut self, s: usize, u: &[f64], v: &[f64], f: &mut [f64]) {
+        let o = self.pcn_offset();
+        let uy = u[o + Dof::Uy as usize];
+        let uz = u[o + Dof::Uz as usize];
+        let Some((n, c)) = self.surface(s, uy, uz) else {
+            return;
+        };
+        let delta = n[0] * uy + n[1] * uz - c;
+        if delta <= 0.0 {
+            return;
+        }
+        let rate = n[0] * v[o + Dof::Uy as usize] + n[1] * v[o + Dof::Uz as usize];
+        let k = self.stiffness;
+        let fn_n = (k * delta * (1.0 + 1.5 * self.alpha * rate)).max(0.0);
+        f[o + Dof::Uy as usize] -= fn_n * n[0];
+        f[o + Dof::Uz as usize] -= fn_n * n[1];
+        self.outputs[s] = SlotOutput {
+            kind: ContactType::Point,
+            normal_n: fn_n,
+            energy_j: 0.5 * k * delta * delta,
+            ..SlotOutput::default()
+        };
+        let w = LoadWeights {
+            bending: [1.0, 0.0, 0.0, 0.0],
+            slope: [0.0, 1.0, 0.0, 0.0],
+            linear: [1.0, 0.0],
+        };
+        self.rows[s] = kinematic_rows(&w, o, n, self.radius);
+    }
+
+    /// Finite-width model normal forces on surface `s`, both sides.
+    fn width_normal(&mut self, s: usize, kg: f64, u: &[f64], v: &[f64], f: &mut [f64]) {
+        for (side_idx, side) in self.sides.clone().iter().enumerate() {
+            let o0 = side.node0 * DOF_PER_NODE;
+            let o1 = o0 + DOF_PER_NODE;
+            // lateral displacement at the support edge, for the drilled hole's normal
+            let h = crate::shape::hermite(side.xi_edge, side.le);
+            let lat = |d: Dof, sl: Dof| {
+                h[0] * u[o0 + d as usize]
+                    + h[1] * u[o0 + sl as usize]
+                    + h[2] * u[o1 + d as usize]
+                    + h[3] * u[o1 + sl as usize]
+            };
+            let Some((n, c)) = self.surface(s, lat(Dof::Uy, Dof::Sy), lat(Dof::Uz, Dof::Sz)) else {
+                continue;
+            };
+            let el = local_element(side.le, u, v, o0, n);
+            // side index 0 is the first side in `sides`; slots are laid out
+            // [segment left, segment right, edge left, edge right]
+            let lr = if side.outward < 0.0 { 0 } else { 1 };
+            let _ = side_idx;
+            let base = s * 4;
+            if let Some(e) = edge::edge_load(
+                &el,
+                c,
+                self.stiffness,
+                self.alpha,
+                side.xi_edge,
+                side.outward,
+            ) {
+                let k = base + 2 + lr;
+                add_local(&e.nodal, o0, n, f);
+                self.outputs[k] = SlotOutput {
+                    kind: ContactType::Edge,
+                    normal_n: e.force_n,
+                    energy_j: e.energy_j,
+                    ..SlotOutput::default()
+                };
+                self.rows[k] = kinematic_rows(&e.weights, o0, n, self.radius);
+            } else if let Some(sg) =
+                segment::segment_load(&el, c, kg, self.alpha, side.xi_lo, side.xi_hi)
+            {
+                let k = base + lr;
+                add_local(&sg.nodal, o0, n, f);
+                self.outputs[k] = SlotOutput {
+                    kind: ContactType::Segment,
+                    normal_n: sg.force_n,
+                    energy_j: sg.energy_j,
+                    length_m: sg.length_m,
+                    ..SlotOutput::default()
+                };
+                self.rows[k] = kinematic_rows(&sg.weights, o0, n, self.radius);
+            }
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[inline]
+fn add_rows(rows: &KinematicRows, force: [f64; 2], f: &mut [f64]) {
+    for (i, fi) in f.iter_mut().enumerate() {
+        *fi += rows[0][i] * force[0] + rows[1][i] * force[1];
+    }
+}
+
+/// Project two consecutive nodes' DOFs (support-local offset `o0`) on the
+/// bar frame (n, t = e_x x n).
+fn local_element(le: f64, u: &[f64], v: &[f64], o0: usize, n: [f64; 2]) -> LocalElement {
+    let t = [-n[1], n[0]];
+    let mut q = [0.0; 12];
+    let mut qdot = [0.0; 12];
+    for k in 0..2 {
+        let o = o0 + k * DOF_PER_NODE;
+        for (dst, src) in [(&mut q, u), (&mut qdot, v)] {
+            let g = |d: Dof| src[o + d as usize];
+            dst[6 * k] = g(Dof::Ux);
+            dst[6 * k + 1] = n[0] * g(Dof::Uy) + n[1] * g(Dof::Uz);
+            dst[6 * k + 2] = t[0] * g(Dof::Uy) + t[1] * g(Dof::Uz);
+            dst[6 * k + 3] = g(Dof::Rx);
+            dst[6 * k + 4] = n[0] * g(Dof::Sy) + n[1] * g(Dof::Sz);
+            dst[6 * k + 5] = t[0] * g(Dof::Sy) + t[1] * g(Dof::Sz);
+        }
+    }
+    LocalElement { le_m: le, q, qdot }
+}
+
+/// Add local element forces (bar frame) to the support's global DOFs.
+fn add_local(nodal: &[f64; 12], o0: usize, n: [f64; 2], f: &mut [f64]) {
+    let t = [-n[1], n[0]];
+    for k in 0..2 {
+        let o = o0 + k * DOF_PER_NODE;
+        let l = &nodal[6 * k..6 * k + 6];
+        f[o + Dof::Ux as usize] += l[0];
+        f[o + Dof::Uy as usize] += l[1] * n[0] + l[2] * t[0];
+        f[o + Dof::Uz as usize] += l[1] * n[1] + l[2] * t[1];
+        f[o + Dof::Rx as usize] += l[3];
+        f[o + Dof::Sy as usize] += l[4] * n[0] + l[5] * t[0];
+        f[o + Dof::Sz as usize] += l[4] * n[1] + l[5] * t[1];
+    }
+}
+
+/// Sliding-velocity rows `[v_t, v_a]` of a contact whose load distribution
+/// weights over the element starting at support-local offset `o0` are `w`
+/// (see the module docs for the surface-offset terms).
+fn kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64) -> KinematicRows {
+    let t = [-n[1], n[0]];
+    let mut rows = [[0.0; MAX_SUPPORT_DOFS]; 2];
+    for k in 0..2 {
+        let o = o0 + k * DOF_PER_NODE;
+        if o + DOF_PER_NODE > MAX_SUPPORT_DOFS {
+            // point model: a single node, the second node's weights are 0
+            break;
+        }
+        let (bd, bs) = (w.bending[2 * k], w.bending[2 * k + 1]);
+        let (sd, ss) = (w.slope[2 * k], w.slope[2 * k + 1]);
+        let lin = w.linear[k];
+        // tangential
+        rows[0][o + Dof::Uy as usize] += bd * t[0];
+        rows[0][o + Dof::Uz as usize] += bd * t[1];
+        rows[0][o + Dof::Sy as usize] += bs * t[0];
+        rows[0][o + Dof::Sz as usize] += bs * t[1];
+        rows[0][o + Dof::Rx as usize] += radius * lin;
+        // axial
+        rows[1][o + Dof::Ux as usize] += lin;
+        rows[1][o + Dof::Uy as usize] -= radius * sd * n[0];
+        rows[1][o + Dof::Uz as usize] -= radius * sd * n[1];
+        rows[1][o + Dof::Sy as usize] -= radius * ss * n[0];
+        rows[1][o + Dof::Sz as usize] -= radius * ss * n[1];
+    }
+    rows
+}

@@ -1,0 +1,321 @@
+//! Friction laws at a tube/support contact (HWD05 Sect. 2.1, Eqs. 10-15).
+//!
+//! The sliding velocity `v` of a contact point is a 2-vector in the friction
+//! plane: `[v_t, v_a]`, tangential (along t = e_x x n, n the support normal)
+//! and axial (along x), in m/s. The friction force returned is the force ON
+//! THE TUBE in the same components (N). `Fn >= 0` is the normal force.
+//!
+//! - **VLFM** (velocity-limited): `F = -mu Fn min(|v|/V0, 1) v/|v|`.
+//!   It cannot hold a tube at rest: a small creep velocity always remains.
+//! - **SDFM** (spring-damper, Antunes et al. 1992): while sticking, an
+//!   adherence spring and damper hold the contact point to its anchor:
+//!   `F = -Ka (x - x0) - Ca v`; slip starts when `|F| > mu_s Fn` and then
+//!   `F = -mu_d Fn v/|v|`. Sticking starts when the sliding velocity reverses
+//!   (negative dot product with the previous step's), the anchor `x0` being
+//!   the position at that step, offset so that the spring carries the
+//!   sliding force (continuity); a new contact starts in adherence.
+//! - **FBFM** (force-balance, Tan & Rogers 1996): sticking is tested when
+//!   `|v| < V0` (or when the velocity reverses within the step, or the contact
+//!   was sticking). The sticking force is the one that balances the other
+//!   forces at the contact (Eq. 14); in the modal Newmark step it is the force
+//!   that makes the contact point's sliding velocity vanish at the end of the
+//!   step, computed by the contact module from the step's linear flexibility.
+//!   The contact sticks when `|F| <= mu_s Fn` (Eq. 15), otherwise it slips with
+//!   `mu_d Fn` in the direction of the would-be sticking force.
+
+use crate::case::Friction;
+
+/// Velocities below this are treated as zero when a direction is needed (m/s).
+const TINY_VELOCITY: f64 = 1e-12;
+
+/// Friction memory of one contact slot, carried from step to step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrictionSlot {
+    /// The contact is sticking (SDFM, FBFM).
+    pub sticking: bool,
+    /// SDFM anchor position `[t, a]` of the contact point (m).
+    pub anchor: [f64; 2],
+    /// Sliding velocity at the last committed step (m/s).
+    pub prev_velocity: [f64; 2],
+    /// The contact carried a normal force at the last committed step.
+    pub in_contact: bool,
+    /// Within the current step: the contact became a stick candidate (FBFM)
+    /// or broke away (SDFM) in an earlier pseudo-force iteration. Latching
+    /// these decisions for the rest of the step keeps the iteration from
+    /// toggling between stick and slip; cleared at commit.
+    pub latched: bool,
+    /// SDFM: direction of the adherence force at break-away, the direction
+    /// of the sliding friction force for the rest of that step.
+    pub breakaway_dir: [f64; 2],
+}
+
+/// What a friction law says for a trial state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FrictionTrial {
+    /// The friction force is known: `force`, and whether it is a sticking
+    /// (adherence) force.
+    Force {
+        /// Force on the tube `[f_t, f_a]` (N).
+        force: [f64; 2],
+        /// The contact is in adherence (no sliding).
+        sticking: bool,
+    },
+    /// FBFM: the contact may stick; the caller computes the balancing force
+    /// and calls [`resolve_stick`].
+    StickCandidate,
+}
+
+#[inline]
+fn norm2(v: [f64; 2]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
+}
+
+#[inline]
+fn opposing(v: [f64; 2], magnitude: f64) -> [f64; 2] {
+    let s = norm2(v);
+    if s <= TINY_VELOCITY {
+        [0.0, 0.0]
+    } else {
+        [-magnitude * v[0] / s, -magnitude * v[1] / s]
+    }
+}
+
+/// Trial friction force for normal force `fn_n`, sliding velocity `v` and
+/// contact-point position `pos` (`[t, a]`, m; used by SDFM).
+pub fn trial(
+    law: &Friction,
+    slot: &FrictionSlot,
+    fn_n: f64,
+    v: [f64; 2],
+    pos: [f64; 2],
+) -> FrictionTrial {
+    if fn_n <= 0.0 {
+        return FrictionTrial::Force {
+            force: [0.0, 0.0],
+            sticking: false,
+        };
+    }
+    match *law {
+        Friction::None => FrictionTrial::Force {
+            force: [0.0, 0.0],
+            sticking: false,
+        },
+        Friction::VelocityLimited { mu, v0_m_per_s } => {
+            let s = norm2(v);
+            let m = mu * fn_n * (s / v0_m_per_s).min(1.0);
+            FrictionTrial::Force {
+                force: opposing(v, m),
+                sticking: false,
+            }
+        }
+        Friction::SpringDamper {
+            mu_static,
+            mu_dynamic,
+            stiffness_n_per_m,
+            damping_n_s_per_m,
+        } => {
+            if slot.sticking && slot.in_contact {
+                if slot.latched {
+                    // broke away earlier in this step
+                    let d = slot.breakaway_dir;
+                    return FrictionTrial::Force {
+                        force: [mu_dynamic * fn_n * d[0], mu_dynamic * fn_n * d[1]],
+                        sticking: false,
+                    };
+                }
+                let f = [
+                    -stiffness_n_per_m * (pos[0] - slot.anchor[0]) - damping_n_s_per_m * v[0],
+                    -stiffness_n_per_m * (pos[1] - slot.anchor[1]) - damping_n_s_per_m * v[1],
+                ];
+                let fm = norm2(f);
+                if fm <= mu_static * fn_n {
+                    return FrictionTrial::Force {
+                        force: f,
+                        sticking: true,
+                    };
+                }
+                // break-away: slide along the adherence force's direction
+                FrictionTrial::Force {
+                    force: [mu_dynamic * fn_n * f[0] / fm, mu_dynamic * fn_n * f[1] / fm],
+                    sticking: false,
+                }
+            } else {
+                // sliding against the velocity; across a reversal within
+                // the step keep opposing the previous direction (the commit
+                // then starts adherence)
+                let pv = slot.prev_velocity;
+                let dir = if slot.in_contact
+                    && v[0] * pv[0] + v[1] * pv[1] <= 0.0
+                    && norm2(pv) > TINY_VELOCITY
+                {
+                    pv
+                } else {
+                    v
+                };
+                FrictionTrial::Force {
+                    force: opposing(dir, mu_dynamic * fn_n),
+                    sticking: false,
+                }
+            }
+        }
+        Friction::ForceBalance {
+            mu_dynamic,
+            v0_m_per_s,
+            ..
+        } => {
+            let reversed = slot.in_contact
+                && (v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1]) < 0.0;
+            let slow = norm2(v) < v0_m_per_s || norm2(slot.prev_velocity) < v0_m_per_s;
+            if (slot.sticking && slot.in_contact) || slow || reversed || slot.latched {
+                FrictionTrial::StickCandidate
+            } else {
+                FrictionTrial::Force {
+                    force: opposing(v, mu_dynamic * fn_n),
+                    sticking: false,
+                }
+            }
+        }
+    }
+}
+
+/// FBFM: given the balancing (sticking) force `lambda` of a stick candidate,
+/// return the friction force and whether the contact sticks (Eq. 15).
+pub fn resolve_stick(law: &Friction, fn_n: f64, lambda: [f64; 2]) -> ([f64; 2], bool) {
+    let (mu_s, mu_d) = match *law {
+        Friction::ForceBalance {
+            mu_static,
+            mu_dynamic,
+            ..
+        }
+        | Friction::SpringDamper {
+            mu_static,
+            mu_dynamic,
+            ..
+        } => (mu_static, mu_dynamic),
+        Friction::VelocityLimited { mu, .. } => (mu, mu),
+        Friction::None => (0.0, 0.0),
+    };
+    let lm = norm2(lambda);
+    if lm <= mu_s * fn_n {
+        (lambda, true)
+    } else if lm > 0.0 {
+        let s = mu_d * fn_n / lm;
+        ([lambda[0] * s, lambda[1] * s], false)
+    } else {
+        ([0.0, 0.0], false)
+    }
+}
+
+/// Update the slot's memory at the end of a converged step.
+///
+/// `force` is the friction force of the step: when an SDFM contact enters
+/// adherence on a velocity reversal, the anchor is placed so that the
+/// adherence spring starts out carrying that force (the friction force is
+/// continuous across the slip-stick transition; an unloaded spring would
+/// overshoot and break away again at once).
+pub fn commit(
+    law: &Friction,
+    slot: &mut FrictionSlot,
+    fn_n: f64,
+    v: [f64; 2],
+    pos: [f64; 2],
+    force: [f64; 2],
+    sticking: bool,
+) {
+    if fn_n <= 0.0 {
+        *slot = FrictionSlot::default();
+        return;
+    }
+    match *law {
+        Friction::SpringDamper { .. } => {
+            if !slot.in_contact {
+                // a new contact starts in adherence; it breaks away at once
+                // when the adherence force exceeds mu_s Fn
+                slot.sticking = true;
+                slot.anchor = pos;
+            } else if slot.sticking {
+                slot.sticking = sticking;
+            } else if v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1] < 0.0 {
+                slot.sticking = true;
+                let Friction::SpringDamper {
+                    stiffness_n_per_m: k,
+                    ..
+                } = *law
+                else {
+                    unreachable!()
+                };
+                slot.anchor = [pos[0] + force[0] / k, pos[1] + force[1] / k];
+            }
+        }
+        Friction::ForceBalance { .. } => slot.sticking = sticking,
+        _ => slot.sticking = false,
+    }
+    slot.prev_velocity = v;
+    slot.in_contact = true;
+    slot.latched = false;
+}
+
+/// Record, within a step, the decision that must hold for the rest of the
+/// step's iterations (see [`FrictionSlot::latched`]).
+pub fn latch(law: &Friction, slot: &mut FrictionSlot, outcome: &FrictionTrial) {
+    match (law, outcome) {
+        (Friction::ForceBalance { .. }, FrictionTrial::StickCandidate) => slot.latched = true,
+        (
+            Friction::SpringDamper { .. },
+            FrictionTrial::Force {
+                sticking: false,
+                force,
+            },
+        ) if slot.sticking && slot.in_contact && !slot.latched => {
+            let m = norm2(*force);
+            if m > 0.0 {
+                slot.latched = true;
+                slot.breakaway_dir = [force[0] / m, force[1] / m];
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Is this law one whose stick force the contact module must solve for?
+pub fn needs_stick_solve(law: &Friction) -> bool {
+    matches!(law, Friction::ForceBalance { .. })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vlfm_is_linear_below_v0_and_saturates_above() {
+        let law = Friction::VelocityLimited {
+            mu: 0.1,
+            v0_m_per_s: 1e-3,
+        };
+        let s = FrictionSlot::default();
+        let FrictionTrial::Force { force, .. } = trial(&law, &s, 10.0, [5e-4, 0.0], [0.0; 2])
+        else {
+            panic!("VLFM gives a force")
+        };
+        assert!((force[0] + 0.5).abs() < 1e-12);
+        let FrictionTrial::Force { force, .. } = trial(&law, &s, 10.0, [0.0, -0.3], [0.0; 2])
+        else {
+            panic!("VLFM gives a force")
+        };
+        assert!((force[1] - 1.0).abs() < 1e-12 && force[0] == 0.0);
+    }
+
+    #[test]
+    fn fbfm_stick_force_is_capped_by_static_friction() {
+        let law = Friction::ForceBalance {
+            mu_static: 0.2,
+            mu_dynamic: 0.1,
+            v0_m_per_s: 1e-4,
+        };
+        let (f, st) = resolve_stick(&law, 10.0, [1.5, 0.0]);
+        assert!(st && f == [1.5, 0.0]);
+        let (f, st) = resolve_stick(&law, 10.0, [3.0, 4.0]);
+        assert!(!st);
+        assert!((norm2(f) - 1.0).abs() < 1e-12 && (f[0] / f[1] - 0.75).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,914 @@
+//! The driver: from a validated [`Case`] to a [`SimulationResult`].
+//!
+//! Steps of a run:
+//! 1. unconstrained modes (supports inactive), damping, time step;
+//! 2. forcing records per unit length (lift y, drag z) at every step,
+//!    synthesised (lift stream 1, drag stream 2 of the case seed) or
+//!    interpolated from a measured history; modal forces
+//!    `Q_i(t) = g_y,i f_y(t) + g_z,i f_z(t)` with `g = Phi^T b` and `b` the
+//!    consistent load vector of a unit line load over the forced span;
+//! 3. the linear run with supports inactive under the same forcing, giving
+//!    `d_rsi` at each support (the normalising displacement of HWD05 Sect. 3);
+//! 4. the nonlinear run with the supports, statistics accumulated while
+//!    stepping, observers called at the output stride.
+//!
+//! Steps 3 and 4 are independent and run on two threads when allowed; the
+//! numbers do not depend on the thread count.
+
+use crate::case::{
+    Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry,
+};
+use crate::contact::{ContactType, SupportContact};
+use crate::excitation::{self, ExcitationError};
+use crate::integrator::{Integrator, IterationStats, ModalSystem, State};
+use crate::modal::{self, ModalBasis, ModalError, Plane};
+use crate::stats::{SupportAccumulator, TypeStats};
+use crate::tube::{dof_index, Dof, NodeConstraint};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Errors of a simulation.
+#[non_exhaustive]
+#[derive(Debug, thiserror::Error)]
+pub enum SimulationError {
+    /// Modal analysis failed.
+    #[error("modal analysis: {0}")]
+    Modal(#[from] ModalError),
+    /// Forcing synthesis failed.
+    #[error("forcing: {0}")]
+    Excitation(#[from] ExcitationError),
+    /// A setting is inconsistent with the modal basis.
+    #[error("{field}: {message}")]
+    Setting {
+        /// Field path.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A non-finite number appeared in the response.
+    #[error("the response became non-finite at t = {time_s} s (step {step}); reduce dt_s or check the contact stiffness")]
+    NonFinite {
+        /// Time (s).
+        time_s: f64,
+        /// Step.
+        step: u64,
+    },
+}
+
+/// Receives the state at the output stride and progress reports.
+pub trait Observer {
+    /// Called at step 0 and every `output_stride` steps (when > 0).
+    fn on_output(&mut self, _view: &StepView<'_>) {}
+    /// Called about 200 times per run with the fraction done.
+    fn on_progress(&mut self, _fraction: f64) {}
+}
+
+/// An observer that does nothing.
+pub struct NoObserver;
+impl Observer for NoObserver {}
+
+/// What an observer sees of one step.
+pub struct StepView<'a> {
+    /// Step index.
+    pub step: u64,
+    /// Time (s).
+    pub time_s: f64,
+    /// The supports, with their last slot outputs.
+    pub supports: &'a [SupportContact],
+    /// Contact DOF displacements, concatenated over the supports.
+    pub u_c: &'a [f64],
+    /// Offset of each support's DOFs in `u_c`.
+    pub offsets: &'a [usize],
+}
+
+/// Run options.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Threads allowed (1: everything on the calling thread).
+    pub threads: usize,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions { threads: 1 }
+    }
+}
+
+/// The model ready to integrate.
+pub struct Prepared {
+    /// Unconstrained modal basis.
+    pub basis: ModalBasis,
+    /// Damping ratio per mode.
+    pub zeta: Vec<f64>,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// The HWD05 rule: a tenth of the highest retained period (s).
+    pub dt_rule_s: f64,
+    /// Number of steps.
+    pub n_steps: usize,
+    /// First analysed step (end of the transient).
+    pub first_analysed_step: usize,
+    /// Modal participation of a unit lift line load over the span.
+    pub g_lift: Vec<f64>,
+    /// Modal participation of a unit drag line load over the span.
+    pub g_drag: Vec<f64>,
+    /// Joint acceptances of the forced span.
+    pub joint_acceptances: Vec<f64>,
+    /// Highest synthesised frequency (Hz), for turbulence forcing.
+    pub max_frequency_hz: f64,
+    /// Warnings for the user.
+    pub warnings: Vec<String>,
+}
+
+/// Modal basis and modal quantities for `fretsim modes`.
+pub fn modes_of(
+    case: &Case,
+    supports_as: Option<NodeConstraint>,
+) -> Result<(ModalBasis, Vec<f64>), SimulationError> {
+    let extra: Vec<(usize, NodeConstraint)> = match supports_as {
+        Some(c) => case.supports.iter().map(|s| (s.node, c)).collect(),
+        None => Vec::new(),
+    };
+    let basis = modal::unconstrained_modes(&case.tube, &extra, &case.modes)?;
+    let ja = modal::joint_acceptances(&case.tube, &basis, case.excitation.span_m);
+    Ok((basis, ja))
+}
+
+/// Modal basis, damping, time step and forcing participation.
+pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
+    let mut warnings = Vec::new();
+    let (basis, joint_acceptances) = modes_of(case, None)?;
+    let nm = basis.n_modes();
+    let zeta = match &case.damping {
+        Damping::Uniform(z) => vec![*z; nm],
+        Damping::PerMode(v) => {
+            if v.len() != nm {
+                return Err(SimulationError::Setting {
+                    field: "modes.damping_ratios".into(),
+                    message: format!("{} values given for {} retained modes", v.len(), nm),
+                });
+            }
+            v.clone()
+        }
+    };
+    let dt_rule_s = modal::default_time_step(&basis);
+    let dt_s = match case.solver.dt_s {
+        Some(dt) => {
+            if dt > dt_rule_s * (1.0 + 1e-9) {
+                warnings.push(format!(
+                    "solver.dt_s = {dt:e} s is larger than a tenth of the highest retained period ({dt_rule_s:e} s): the pseudo-force iteration may converge slowly and impacts are under-resolved"
+                ));
+            }
+            dt
+        }
+        None => dt_rule_s,
+    };
+    let n_steps = (case.solver.duration_s / dt_s).round().max(1.0) as usize;
+    let first_analysed_step =
+        ((case.solver.transient_s / dt_s).round() as usize).min(n_steps.saturating_sub(1));
+    let span = case.excitation.span_m;
+    let g_lift = modal::modal_participation(
+        &basis,
+        &crate::beam::line_load_vector(&case.tube, span.0, span.1, Dof::Uy),
+    );
+    let g_drag = modal::modal_participation(
+        &basis,
+        &crate::beam::line_load_vector(&case.tube, span.0, span.1, Dof::Uz),
+    );
+    let f_top = basis
+        .frequencies_hz
+        .iter()
+        .zip(&basis.planes)
+        .filter(|(_, p)| matches!(p, Plane::Y | Plane::Z))
+        .map(|(f, _)| *f)
+        .fold(0.0, f64::max);
+    let nyquist = 0.5 / dt_s;
+    let max_frequency_hz = match &case.excitation.source {
+        ForcingSource::Turbulence {
+            max_frequency_hz, ..
+        } => {
+            let f = max_frequency_hz
+                .unwrap_or(1.5 * f_top.max(basis.frequencies_hz.last().copied().unwrap_or(0.0)));
+            if f > nyquist {
+                if max_frequency_hz.is_some() {
+                    warnings.push(format!("excitation.max_frequency_hz = {f} Hz is above the Nyquist frequency of the time step ({nyquist} Hz): capped"));
+                }
+                nyquist
+            } else {
+                f
+            }
+        }
+        ForcingSource::History(_) => nyquist,
+    };
+    if matches!(
+        case.modes.flexural,
+        FlexuralCount::PerPlane(0) | FlexuralCount::Total(0)
+    ) && case.modes.axial + case.modes.torsion == 0
+    {
+        return Err(SimulationError::Setting {
+            field: "modes".into(),
+            message: "no mode retained".into(),
+        });
+    }
+    Ok(Prepared {
+        basis,
+        zeta,
+        dt_s,
+        dt_rule_s,
+        n_steps,
+        first_analysed_step,
+        g_lift,
+        g_drag,
+        joint_acceptances,
+        max_frequency_hz,
+        warnings,
+    })
+}
+
+/// Forcing records per unit length at every step (N/m), and facts about them.
+pub struct ForcingRecords {
+    /// Lift force per unit length at step n (N/m).
+    pub lift: Vec<f64>,
+    /// Drag force per unit length at step n (N/m), static part included.
+    pub drag: Vec<f64>,
+    /// Largest relative Parseval error of the synthesis.
+    pub parseval_relative_error: f64,
+    /// r.m.s. turbulence force per unit length F_tur (N/m): resultant of the
+    /// fluctuating lift and drag.
+    pub f_tur_n_per_m: f64,
+    /// Turbulence input power W_tur (W), HWD05 Eq. (30) in the one-sided
+    /// per-Hz convention: sum_i S_FF(f_i) J_i^2 L / (4 m). `None` for a
+    /// measured history (the linear run's input power is used instead).
+    pub w_tur_w: Option<f64>,
+}
+
+/// Build the forcing records for `n_steps + 1` instants.
+pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, SimulationError> {
+    let n = prep.n_steps + 1;
+    let dt = prep.dt_s;
+    let flow = case.excitation.flow;
+    match &case.excitation.source {
+        ForcingSource::Turbulence {
+            lift,
+            drag,
+            static_drag_n_per_m,
+            ..
+        } => {
+            let fmax = prep.max_frequency_hz;
+            let mut perr: f64 = 0.0;
+            let mut synth = |s: &Option<Spectrum>,
+                             stream: u64|
+             -> Result<(Vec<f64>, f64), SimulationError> {
+                match s {
+                    None => Ok((vec![0.0; n], 0.0)),
+                    Some(sp) => {
+                        let r = excitation::synthesise(sp, &flow, n, dt, fmax, case.seed, stream)?;
+                        if r.target_variance > 0.0 {
+                            perr = perr.max(
+                                (r.record_variance - r.target_variance).abs() / r.target_variance,
+                            );
+                        }
+                        Ok((r.samples, r.target_variance))
+                    }
+                }
+            };
+            let (lift_rec, var_l) = synth(lift, 1)?;
+            let (mut drag_rec, var_d) = synth(drag, 2)?;
+            if *static_drag_n_per_m != 0.0 {
+                drag_rec.iter_mut().for_each(|x| *x += static_drag_n_per_m);
+            }
+            // W_tur, Eq. (30), one-sided per-Hz PSD: sum S(f_i) J_i^2 L/(4 m)
+            let l = case.tube.length_m();
+            let m = case.tube.mass_per_length_kg_per_m;
+            let mut w = 0.0;
+            for i in 0..prep.basis.n_modes() {
+                let f = prep.basis.frequencies_hz[i];
+                if f > fmax {
+                    continue;
+                }
+                let s = match prep.basis.planes[i] {
+                    Plane::Y => lift.as_ref().map(|s| s.psd(f, &flow)),
+                    Plane::Z => drag.as_ref().map(|s| s.psd(f, &flow)),
+                    _ => None,
+                };
+                if let Some(s) = s {
+                    let j = prep.joint_acceptances[i];
+                    w += s * j * j * l / (4.0 * m);
+                }
+            }
+            Ok(ForcingRecords {
+                lift: lift_rec,
+                drag: drag_rec,
+                parseval_relative_error: perr,
+                f_tur_n_per_m: (var_l + var_d).sqrt(),
+                w_tur_w: Some(w),
+            })
+        }
+        ForcingSource::History(h) => {
+            let mut cy = excitation::HistoryCursor::new();
+            let mut cz = excitation::HistoryCursor::new();
+            let lift: Vec<f64> = (0..n)
+                .map(|k| cy.value(&h.time_s, &h.fy_n_per_m, k as f64 * dt))
+                .collect();
+            let drag: Vec<f64> = (0..n)
+                .map(|k| cz.value(&h.time_s, &h.fz_n_per_m, k as f64 * dt))
+                .collect();
+            let var = |x: &[f64]| {
+                let mean = x.iter().sum::<f64>() / x.len() as f64;
+                x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64
+            };
+            let f_tur = (var(&lift) + var(&drag)).sqrt();
+            Ok(ForcingRecords {
+                lift,
+                drag,
+                parseval_relative_error: 0.0,
+                f_tur_n_per_m: f_tur,
+                w_tur_w: None,
+            })
+        }
+    }
+}
+
+/// Result of the linear support-inactive run.
+#[derive(Debug, Clone, Serialize)]
+pub struct LinearRun {
+    /// r.m.s. displacement `[y, z, resultant]` at each support node (m).
+    pub rms_displacement_m: Vec<[f64; 3]>,
+    /// Mean input power over the analysed record (W).
+    #[serde(rename = "input_power_W")]
+    pub input_power_w: f64,
+    /// Mean power dissipated by modal damping (W).
+    #[serde(rename = "dissipated_power_W")]
+    pub dissipated_power_w: f64,
+}
+
+fn modal_system(basis: &ModalBasis, zeta: &[f64], dofs: &[usize]) -> ModalSystem {
+    let nm = basis.n_modes();
+    let mut contact_shapes = vec![0.0; dofs.len() * nm];
+    for (c, &d) in dofs.iter().enumerate() {
+        for i in 0..nm {
+            contact_shapes[c * nm + i] = basis.shapes[(d, i)];
+        }
+    }
+    ModalSystem {
+        omega: basis.omega_rad_per_s.clone(),
+        zeta: zeta.to_vec(),
+        contact_shapes,
+        n_contact_dofs: dofs.len(),
+    }
+}
+
+#[inline]
+fn modal_force(g_lift: &[f64], g_drag: &[f64], fy: f64, fz: f64, out: &mut [f64]) {
+    for ((o, a), b) in out.iter_mut().zip(g_lift).zip(g_drag) {
+        *o = a * fy + b * fz;
+    }
+}
+
+/// The linear run with supports inactive: r.m.s. displacement at the
+/// support nodes over the analysed record.
+pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> LinearRun {
+    let nm = prep.basis.n_modes();
+    let sys = modal_system(&prep.basis, &prep.zeta, &[]);
+    let mut integ = Integrator::new(sys, prep.dt_s, 1e-9, 1, &mut []);
+    let mut p = vec![0.0; nm];
+    modal_force(
+        &prep.g_lift,
+        &prep.g_drag,
+        forcing.lift[0],
+        forcing.drag[0],
+        &mut p,
+    );
+    let mut st = integ.initial_state(vec![0.0; nm], vec![0.0; nm], p.clone(), &mut []);
+    let shapes: Vec<[Vec<f64>; 2]> = case
+        .supports
+        .iter()
+        .map(|s| {
+            let row = |d: Dof| {
+                (0..nm)
+                    .map(|i| prep.basis.shapes[(dof_index(s.node, d), i)])
+                    .collect::<Vec<f64>>()
+            };
+            [row(Dof::Uy), row(Dof::Uz)]
+        })
+        .collect();
+    let mut sums = vec![[0.0f64; 2]; shapes.len()];
+    let mut count = 0u64;
+    for k in 1..=prep.n_steps {
+        modal_force(
+            &prep.g_lift,
+            &prep.g_drag,
+            forcing.lift[k],
+            forcing.drag[k],
+            &mut p,
+        );
+        integ.step(&mut st, &p, &mut []);
+        if k == prep.first_analysed_step {
+            integ.energy = Default::default();
+        }
+        if k > prep.first_analysed_step {
+            count += 1;
+            for (s, sh) in sums.iter_mut().zip(&shapes) {
+                let y: f64 = sh[0].iter().zip(&st.q).map(|(a, b)| a * b).sum();
+                let z: f64 = sh[1].iter().zip(&st.q).map(|(a, b)| a * b).sum();
+                s[0] += y * y;
+                s[1] += z * z;
+            }
+        }
+    }
+    let n = count.max(1) as f64;
+    let t = n * prep.dt_s;
+    LinearRun {
+        rms_displacement_m: sums
+            .iter()
+            .map(|s| {
+                [
+                    (s[0] / n).sqrt(),
+                    (s[1] / n).sqrt(),
+                    ((s[0] + s[1]) / n).sqrt(),
+                ]
+            })
+            .collect(),
+        input_power_w: integ.energy.input_j / t,
+        dissipated_power_w: integ.energy.modal_damping_j / t,
+    }
+}
+
+/// Solver figures of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolverSummary {
+    /// Time step (s).
+    pub dt_s: f64,
+    /// A tenth of the highest retained period (s).
+    pub dt_rule_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Retained modes.
+    pub modes: usize,
+    /// Mean pseudo-force iterations per step.
+    pub mean_iterations: f64,
+    /// Largest iteration count of one step.
+    pub max_iterations: u32,
+    /// Steps that hit the iteration cap.
+    pub capped_steps: u64,
+    /// Wall time (s), filled by the caller.
+    pub wall_s: f64,
+}
+
+/// Energy balance over the analysed record.
+#[derive(Debug, Clone, Serialize)]
+pub struct EnergySummary {
+    /// Mean power of the external force (W).
+    #[serde(rename = "input_power_W")]
+    pub input_power_w: f64,
+    /// Mean dissipated power: modal damping + contact (impact damping and
+    /// friction) (W).
+    #[serde(rename = "dissipated_power_W")]
+    pub dissipated_power_w: f64,
+    /// Modal damping part (W).
+    #[serde(rename = "modal_damping_power_W")]
+    pub modal_damping_power_w: f64,
+    /// Contact part: impact damping, friction (W).
+    #[serde(rename = "contact_dissipated_power_W")]
+    pub contact_dissipated_power_w: f64,
+    /// Change of stored energy (tube + contact springs) over the record (J).
+    #[serde(rename = "stored_energy_change_J")]
+    pub stored_energy_change_j: f64,
+    /// |input - dissipated - change of stored energy / T| / input: checks the
+    /// integrator's bookkeeping (zero to round-off for an exact step).
+    pub relative_residual: f64,
+}
+
+/// Forcing facts.
+#[derive(Debug, Clone, Serialize)]
+pub struct ForcingSummary {
+    /// r.m.s. turbulence force per unit length F_tur (N/m).
+    pub f_tur_n_per_m: f64,
+    /// Turbulence input power W_tur (W).
+    #[serde(rename = "w_tur_W")]
+    pub w_tur_w: f64,
+    /// Where W_tur comes from: "eq30" or "linear_run".
+    pub w_tur_source: &'static str,
+    /// Highest synthesised frequency (Hz).
+    pub max_frequency_hz: f64,
+    /// Largest relative Parseval error of the synthesis.
+    pub parseval_relative_error: f64,
+}
+
+/// Displacement r.m.s. at a support node.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Rms3 {
+    /// Lift direction (m).
+    pub y: f64,
+    /// Drag direction (m).
+    pub z: f64,
+    /// Resultant (m).
+    pub resultant: f64,
+}
+
+/// Dimensionless results of HWD05 Sect. 3 (normalisations of the physics
+/// notes).
+#[derive(Debug, Clone, Serialize)]
+pub struct Dimensionless {
+    /// C_r / d_rsi.
+    pub clearance: f64,
+    /// F_rms / (F_tur L).
+    pub rms_impact_force: f64,
+    /// W_N / W_tur.
+    pub normal_work_rate: f64,
+    /// P_imp / P_tur, P_tur = F_tur (segment contact).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_pressure: Option<f64>,
+    /// w / D (finite-width supports).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub width_over_diameter: Option<f64>,
+    /// The same per contact type.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub by_type: BTreeMap<String, DimensionlessType>,
+}
+
+/// Dimensionless results of one contact type.
+#[derive(Debug, Clone, Serialize)]
+pub struct DimensionlessType {
+    /// F_rms / (F_tur L).
+    pub rms_impact_force: f64,
+    /// W_N / W_tur.
+    pub normal_work_rate: f64,
+    /// P_imp / P_tur (segment only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_pressure: Option<f64>,
+}
+
+/// Results of one support.
+#[derive(Debug, Clone, Serialize)]
+pub struct SupportSummary {
+    /// Name.
+    pub name: String,
+    /// Node.
+    pub node: usize,
+    /// Axial position (m).
+    pub x_m: f64,
+    /// Contact model: "point" or "finite_width".
+    pub model: &'static str,
+    /// Smallest radial clearance (m).
+    pub clearance_m: f64,
+    /// r.m.s. resultant displacement at the support, supports inactive (m).
+    pub d_rsi_m: f64,
+    /// C_r / d_rsi.
+    pub clearance_over_d_rsi: f64,
+    /// Support totals.
+    #[serde(flatten)]
+    pub total: TypeStats,
+    /// r.m.s. displacement at the support node.
+    pub rms_displacement_m: Rms3,
+    /// Dominant peak of the lift displacement PSD (Hz).
+    pub psd_peak_hz: Option<f64>,
+    /// Per contact type.
+    pub by_type: BTreeMap<String, TypeStats>,
+    /// Dimensionless values.
+    pub dimensionless: Dimensionless,
+}
+
+/// Welch PSD of the support displacements.
+#[derive(Debug, Clone, Default)]
+pub struct PsdTable {
+    /// Frequencies (Hz).
+    pub frequency_hz: Vec<f64>,
+    /// Per support: lift and drag PSD (m^2/Hz).
+    pub supports: Vec<[Vec<f64>; 2]>,
+}
+
+/// Everything a run produces.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationResult {
+    /// Solver figures.
+    pub solver: SolverSummary,
+    /// Energy balance.
+    pub energy: EnergySummary,
+    /// Forcing facts.
+    pub forcing: ForcingSummary,
+    /// The linear support-inactive run.
+    pub linear_support_inactive: LinearRun,
+    /// Per support.
+    pub supports: Vec<SupportSummary>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+    /// PSD of the support displacements (written separately).
+    #[serde(skip)]
+    pub psd: PsdTable,
+}
+
+/// Smallest clearance of a support.
+pub fn support_clearance(g: &SupportGeometry) -> f64 {
+    match g {
+        SupportGeometry::DrilledHole { clearance_m } => *clearance_m,
+        SupportGeometry::Bars(b) => b
+            .iter()
+            .map(|b| b.clearance_m)
+            .fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// Sampling of the PSD record: block averages giving a Nyquist frequency of
+/// at least this (Hz).
+const PSD_NYQUIST_HZ: f64 = 2500.0;
+
+struct NonlinearOutcome {
+    acc: Vec<SupportAccumulator>,
+    stats: IterationStats,
+    energy: EnergySummary,
+    psd_dt: f64,
+}
+
+fn nonlinear_run(
+    case: &Case,
+    prep: &Prepared,
+    forcing: &ForcingRecords,
+    observer: &mut dyn Observer,
+) -> Result<NonlinearOutcome, SimulationError> {
+    let nm = prep.basis.n_modes();
+    let mut supports: Vec<SupportContact> = case
+        .supports
+        .iter()
+        .map(|s| SupportContact::new(&case.tube, s))
+        .collect();
+    let mut dofs = Vec::new();
+    let mut offsets = vec![0];
+    for s in &supports {
+        dofs.extend(s.global_dofs());
+        offsets.push(dofs.len());
+    }
+    let sys = modal_system(&prep.basis, &prep.zeta, &dofs);
+    let mut integ = Integrator::new(
+        sys,
+        prep.dt_s,
+        case.solver.tolerance,
+        case.solver.max_iterations as u32,
+        &mut supports,
+    );
+    let mut p = vec![0.0; nm];
+    modal_force(
+        &prep.g_lift,
+        &prep.g_drag,
+        forcing.lift[0],
+        forcing.drag[0],
+        &mut p,
+    );
+    let mut st: State = integ.initial_state(vec![0.0; nm], vec![0.0; nm], p.clone(), &mut supports);
+    let decimation = ((0.5 / PSD_NYQUIST_HZ) / prep.dt_s).floor().max(1.0) as usize;
+    let analysed = prep.n_steps - prep.first_analysed_step;
+    let mut acc: Vec<SupportAccumulator> = supports
+        .iter()
+        .map(|_| SupportAccumulator::new(decimation, analysed / decimation + 1))
+        .collect();
+    let stride = case.solver.output_stride;
+    if stride > 0 {
+        observer.on_output(&StepView {
+            step: 0,
+            time_s: 0.0,
+            supports: &supports,
+            u_c: &st.u_c,
+            offsets: &offsets,
+        });
+    }
+    let progress_every = (prep.n_steps / 200).max(1);
+    let contact_energy = |sup: &[SupportContact]| -> f64 {
+        sup.iter()
+            .flat_map(|s| s.outputs())
+            .map(|o| o.energy_j)
+            .sum()
+    };
+    let mut e_start = integ.mechanical_energy(&st);
+    let mut u_start = contact_energy(&supports);
+    for k in 1..=prep.n_steps {
+        modal_force(
+            &prep.g_lift,
+            &prep.g_drag,
+            forcing.lift[k],
+            forcing.drag[k],
+            &mut p,
+        );
+        integ.step(&mut st, &p, &mut supports);
+        if k == prep.first_analysed_step {
+            integ.energy = Default::default();
+            e_start = integ.mechanical_energy(&st);
+            u_start = contact_energy(&supports);
+        }
+        if k > prep.first_analysed_step {
+            for (a, (s, o)) in acc.iter_mut().zip(supports.iter().zip(&offsets)) {
+                let pc = o + s.pcn_offset();
+                a.add(
+                    s.outputs(),
+                    st.u_c[pc + Dof::Uy as usize],
+                    st.u_c[pc + Dof::Uz as usize],
+                );
+            }
+        }
+        if stride > 0 && k % stride == 0 {
+            observer.on_output(&StepView {
+                step: k as u64,
+                time_s: st.time_s,
+                supports: &supports,
+                u_c: &st.u_c,
+                offsets: &offsets,
+            });
+        }
+        if k % progress_every == 0 {
+            if !st.q.iter().all(|x| x.is_finite()) {
+                return Err(SimulationError::NonFinite {
+                    time_s: st.time_s,
+                    step: st.step,
+                });
+            }
+            observer.on_progress(k as f64 / prep.n_steps as f64);
+        }
+    }
+    if !st.q.iter().chain(&st.qd).all(|x| x.is_finite()) {
+        return Err(SimulationError::NonFinite {
+            time_s: st.time_s,
+            step: st.step,
+        });
+    }
+    let t = (analysed.max(1)) as f64 * prep.dt_s;
+    let en = integ.energy;
+    let d_mech = integ.mechanical_energy(&st) - e_start;
+    let d_springs = contact_energy(&supports) - u_start;
+    // contact work = -(change of contact spring energy + contact dissipation)
+    let contact_diss = -en.contact_work_j - d_springs;
+    let dissipated = en.modal_damping_j + contact_diss;
+    let d_store = d_mech + d_springs;
+    // = |input - modal damping + contact work - change of tube energy|, an
+    // exact discrete identity of average-acceleration Newmark
+    let residual_abs = (en.input_j - dissipated - d_store).abs();
+    let energy = EnergySummary {
+        input_power_w: en.input_j / t,
+        dissipated_power_w: dissipated / t,
+        modal_damping_power_w: en.modal_damping_j / t,
+        contact_dissipated_power_w: contact_diss / t,
+        stored_energy_change_j: d_store,
+        relative_residual: if en.input_j.abs() > 0.0 {
+            residual_abs / en.input_j.abs()
+        } else {
+            residual_abs
+        },
+    };
+    Ok(NonlinearOutcome {
+        acc,
+        stats: integ.stats,
+        energy,
+        psd_dt: decimation as f64 * prep.dt_s,
+    })
+}
+
+/// Run a case: linear support-inactive run and nonlinear run, statistics.
+pub fn run(
+    case: &Case,
+    options: RunOptions,
+    observer: &mut (dyn Observer + Send),
+) -> Result<SimulationResult, SimulationError> {
+    let prep = prepare(case)?;
+    let forcing = forcing_records(case, &prep)?;
+    let (linear, nonlinear) = if options.threads > 1 {
+        std::thread::scope(|s| {
+            let h = s.spawn(|| linear_run(case, &prep, &forcing));
+            let nl = nonlinear_run(case, &prep, &forcing, observer);
+            (h.join().expect("linear run thread panicked"), nl)
+        })
+    } else {
+        let l = linear_run(case, &prep, &forcing);
+        (l, nonlinear_run(case, &prep, &forcing, observer))
+    };
+    let nl = nonlinear?;
+    summarise(case, &prep, &forcing, linear, nl)
+}
+
+fn summarise(
+    case: &Case,
+    prep: &Prepared,
+    forcing: &ForcingRecords,
+    linear: LinearRun,
+    nl: NonlinearOutcome,
+) -> Result<SimulationResult, SimulationError> {
+    let analysed = prep.n_steps - prep.first_analysed_step;
+    let t = analysed.max(1) as f64 * prep.dt_s;
+    let (w_tur, w_src) = match forcing.w_tur_w {
+        Some(w) => (w, "eq30"),
+        None => (linear.input_power_w, "linear_run"),
+    };
+    let f_tur_l = forcing.f_tur_n_per_m * case.tube.length_m();
+    let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
+    let mut psd = PsdTable::default();
+    let mut supports = Vec::new();
+    for (i, (s, acc)) in case.supports.iter().zip(&nl.acc).enumerate() {
+        let total = acc.total.finish(t, false);
+        let finite = matches!(s.model, ContactModel::FiniteWidth { .. });
+        let types: &[ContactType] = if finite {
+            &[ContactType::Segment, ContactType::Edge]
+        } else {
+            &[ContactType::Point]
+        };
+        let mut by_type = BTreeMap::new();
+        let mut dim_types = BTreeMap::new();
+        for &ty in types {
+            let ts = acc.by_type[ty.index()].finish(t, ty == ContactType::Segment);
+            dim_types.insert(
+                ty.as_str().to_string(),
+                DimensionlessType {
+                    rms_impact_force: ratio(ts.rms_impact_force_n, f_tur_l),
+                    normal_work_rate: ratio(ts.normal_work_rate_w, w_tur),
+                    contact_pressure: ts
+                        .rms_contact_pressure_n_per_m
+                        .map(|p| ratio(p, forcing.f_tur_n_per_m)),
+                },
+            );
+            by_type.insert(ty.as_str().to_string(), ts);
+        }
+        let d_rsi = linear.rms_displacement_m[i][2];
+        let clearance = support_clearance(&s.geometry);
+        let rms = acc.rms_displacement();
+        // PSD of the support displacement
+        let seg = welch_segment(acc.psd_y.len(), nl.psd_dt);
+        let (freq, py) = excitation::welch_psd(&acc.psd_y, nl.psd_dt, seg);
+        let (_, pz) = excitation::welch_psd(&acc.psd_z, nl.psd_dt, seg);
+        let peak = excitation::psd_peak_frequency(&freq, &py, 1.0);
+        if psd.frequency_hz.is_empty() {
+            psd.frequency_hz = freq;
+        }
+        psd.supports.push([py, pz]);
+        let seg_p = by_type
+            .get("segment")
+            .and_then(|t: &TypeStats| t.rms_contact_pressure_n_per_m);
+        supports.push(SupportSummary {
+            name: s.name.clone(),
+            node: s.node,
+            x_m: case.tube.node_x_m[s.node],
+            model: if finite { "finite_width" } else { "point" },
+            clearance_m: clearance,
+            d_rsi_m: d_rsi,
+            clearance_over_d_rsi: ratio(clearance, d_rsi),
+            dimensionless: Dimensionless {
+                clearance: ratio(clearance, d_rsi),
+                rms_impact_force: ratio(total.rms_impact_force_n, f_tur_l),
+                normal_work_rate: ratio(total.normal_work_rate_w, w_tur),
+                contact_pressure: seg_p.map(|p| ratio(p, forcing.f_tur_n_per_m)),
+                width_over_diameter: match s.model {
+                    ContactModel::FiniteWidth { width_m, .. } => {
+                        Some(width_m / case.tube.section.outer_diameter_m)
+                    }
+                    ContactModel::Point => None,
+                },
+                by_type: dim_types,
+            },
+            total,
+            rms_displacement_m: Rms3 {
+                y: rms[0],
+                z: rms[1],
+                resultant: rms[2],
+            },
+            psd_peak_hz: peak,
+            by_type,
+        });
+    }
+    let mut warnings = prep.warnings.clone();
+    if nl.stats.capped_steps > 0 {
+        warnings.push(format!(
+            "{} of {} steps reached the pseudo-force iteration cap ({}) without converging to eps_F = {:e}",
+            nl.stats.capped_steps, nl.stats.steps, case.solver.max_iterations, case.solver.tolerance
+        ));
+    }
+    Ok(SimulationResult {
+        solver: SolverSummary {
+            dt_s: prep.dt_s,
+            dt_rule_s: prep.dt_rule_s,
+            steps: nl.stats.steps,
+            modes: prep.basis.n_modes(),
+            mean_iterations: nl.stats.mean_iterations(),
+            max_iterations: nl.stats.max_iterations,
+            capped_steps: nl.stats.capped_steps,
+            wall_s: 0.0,
+        },
+        energy: nl.energy,
+        forcing: ForcingSummary {
+            f_tur_n_per_m: forcing.f_tur_n_per_m,
+            w_tur_w: w_tur,
+            w_tur_source: w_src,
+            max_frequency_hz: prep.max_frequency_hz,
+            parseval_relative_error: forcing.parseval_relative_error,
+        },
+        linear_support_inactive: linear,
+        supports,
+        warnings,
+        psd,
+    })
+}
+
+/// Welch segment length: a power of two near one second of record, at most
+/// a quarter of the record (so that several segments are averaged).
+fn welch_segment(len: usize, dt: f64) -> usize {
+    let target = (1.0 / dt).min(len as f64 / 4.0).max(16.0);
+    let mut n = 16usize;
+    while (n * 2) as f64 <= target {
+        n *= 2;
+    }
+    n.min(len.max(2))
+}

@@ -1,0 +1,142 @@
+//! Rubbing mass with an analytic work rate (the Code_Aster test SDND104 of
+//! the physics notes): a 1 kg mass pressed on a moving base with 10 N,
+//! mu = 0.1, base acceleration A sin(2 pi t), normal work rate averaged over
+//! 4 s to 12 s. It runs through the same support contact and integrator code
+//! path as the tube: a two-mode modal system (normal y, tangential z, both
+//! rigid-body) with a single-point flat-bar contact.
+
+use fretsim_core::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
+use fretsim_core::contact::SupportContact;
+use fretsim_core::integrator::{Integrator, ModalSystem};
+use fretsim_core::tube::{NodeConstraint, Section, Tube};
+
+const K: f64 = 1.0e7; // contact stiffness, N/m
+const FN: f64 = 10.0; // normal force, N
+
+fn one_node_tube() -> Tube {
+    Tube {
+        node_x_m: vec![0.0],
+        section: Section {
+            outer_diameter_m: 0.0,
+            area_m2: 1.0,
+            second_moment_m4: 1.0,
+            torsion_constant_m4: 1.0,
+        },
+        youngs_modulus_pa: 1.0,
+        poisson_ratio: 0.3,
+        mass_per_length_kg_per_m: 1.0,
+        torsional_inertia_kg_m: 1.0,
+        constraints: vec![NodeConstraint::FREE],
+    }
+}
+
+/// Normal work rate (W) and friction power (W) over 4-12 s.
+fn rubbing_mass(friction: Friction, a: f64, dt: f64) -> (f64, f64) {
+    let support = Support {
+        name: "base".into(),
+        node: 0,
+        geometry: SupportGeometry::Bars(vec![Bar {
+            normal_angle_rad: 0.0,
+            clearance_m: 0.0,
+        }]),
+        model: ContactModel::Point,
+        contact_stiffness_n_per_m: K,
+        damping_alpha_s_per_m: 0.0,
+        friction,
+    };
+    let mut supports = vec![SupportContact::new(&one_node_tube(), &support)];
+    // contact DOFs ux, uy, uz, rx, sy, sz; mode 0 moves uy, mode 1 moves uz
+    let mut shapes = vec![0.0; 12];
+    shapes[2] = 1.0; // uy, mode 0
+    shapes[2 * 2 + 1] = 1.0; // uz, mode 1
+    let sys = ModalSystem {
+        omega: vec![0.0, 0.0],
+        zeta: vec![0.0, 0.0],
+        contact_shapes: shapes,
+        n_contact_dofs: 6,
+    };
+    let mut integ = Integrator::new(sys, dt, 1e-9, 100, &mut supports);
+    let force = |t: f64| vec![FN, -a * (2.0 * std::f64::consts::PI * t).sin()];
+    let mut st = integ.initial_state(vec![FN / K, 0.0], vec![0.0, 0.0], force(0.0), &mut supports);
+    let n = (12.0 / dt).round() as usize;
+    let n0 = (4.0 / dt).round() as usize;
+    let (mut w, mut pf) = (0.0, 0.0);
+    for k in 1..=n {
+        let t = k as f64 * dt;
+        integ.step(&mut st, &force(t), &mut supports);
+        if k > n0 {
+            let o = supports[0].outputs()[0];
+            let v = o.slide_velocity;
+            if !o.sticking {
+                w += o.normal_n * (v[0] * v[0] + v[1] * v[1]).sqrt();
+            }
+            pf -= o.friction_n[0] * v[0] + o.friction_n[1] * v[1];
+        }
+    }
+    let m = (n - n0) as f64;
+    eprintln!(
+        "capped steps: {}, mean iterations {:.2}",
+        integ.stats.capped_steps,
+        integ.stats.mean_iterations()
+    );
+    // stick/slip switches may chatter at a step; they must stay rare
+    assert!(
+        integ.stats.capped_steps <= 10,
+        "{} steps hit the iteration cap",
+        integ.stats.capped_steps
+    );
+    (w / m, pf / m)
+}
+
+const REFERENCE: [(f64, f64); 4] = [
+    (15.0, 15.2671),
+    (1.5, 0.409062),
+    (1.01, 2.26164e-4),
+    (0.99, 0.0),
+];
+
+fn check(friction: Friction, tol: f64, dt: f64) {
+    for (a, wref) in REFERENCE {
+        let (w, pf) = rubbing_mass(friction, a, dt);
+        eprintln!("{friction:?} A = {a}: W_N = {w:.6e} W (reference {wref:.6e}), friction power {pf:.6e} W");
+        if wref == 0.0 {
+            assert_eq!(
+                w, 0.0,
+                "A = {a}: permanent stick must give exactly zero work rate"
+            );
+        } else {
+            let rel = (w - wref).abs() / wref;
+            assert!(
+                rel < tol,
+                "A = {a}: W_N = {w} vs {wref}, relative error {rel:.2e} > {tol:e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn force_balance_friction_matches_analytic_work_rate() {
+    check(
+        Friction::ForceBalance {
+            mu_static: 0.1,
+            mu_dynamic: 0.1,
+            v0_m_per_s: 1e-6,
+        },
+        1e-3,
+        1e-5,
+    );
+}
+
+#[test]
+fn spring_damper_friction_matches_analytic_work_rate() {
+    check(
+        Friction::SpringDamper {
+            mu_static: 0.1,
+            mu_dynamic: 0.1,
+            stiffness_n_per_m: 1e7,
+            damping_n_s_per_m: 2.0 * (1e7f64).sqrt(),
+        },
+        1e-3,
+        1e-5,
+    );
+}

@@ -26,6 +26,7 @@
 #![deny(missing_docs)]
 
 pub mod beam;
+pub mod canonical;
 pub mod case;
 pub mod contact;
 pub mod excitation;

@@ -1,1 +1,293 @@
-fn main() {}
+//! `fretsim`: tube/support impact and fretting-wear simulation of
+//! heat-exchanger tubes in cross flow.
+//!
+//! A thin shell over `fretsim-core` (physics) and `fretsim-io` (case files,
+//! writers): it parses the command line, runs, and maps the result to an
+//! exit code (0 success, 2 error) with the error chain on stderr.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use fretsim_core::case::{Case, ContactModel};
+use fretsim_core::contact::ContactType;
+use fretsim_core::simulation::{self, RunOptions, SimulationResult};
+use fretsim_core::tube::{Dof, NodeConstraint};
+use fretsim_io::output::{self, TimeseriesWriter};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "fretsim",
+    version,
+    about = "Heat-exchanger tube vibration against loose supports in cross flow: impact forces, contact, work rate, wear.",
+    long_about = "fretsim integrates a finite-element tube on its unconstrained modes (Newmark average acceleration with the pseudo-force iteration) against single-point or finite-width (edge + segment) supports with friction, under turbulence forcing, and reports the r.m.s. impact force, contact ratio, normal work rate and contact pressure by contact type. Units are SI. Exit code 0 on success, 2 on any error."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a case file and print it with every default filled in (TOML).
+    Check {
+        /// Case file (TOML, see docs/case-format.md).
+        case: PathBuf,
+    },
+    /// Print the unconstrained modes: frequency, plane, modal mass, joint acceptance.
+    Modes {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Instead of the supports-inactive modes, hold every support node pinned (translations and torsion fixed) or clamped (all DOFs fixed).
+        #[arg(long, value_enum)]
+        supports: Option<SupportsAs>,
+        /// Print JSON: {"modes": [{"n", "frequency_hz", "plane", "modal_mass_kg", "joint_acceptance"}, ...]}.
+        #[arg(long)]
+        json: bool,
+        /// Also write the mode shapes (uy, uz per node, mass normalised) to this CSV file.
+        #[arg(long, value_name = "FILE")]
+        shapes: Option<PathBuf>,
+    },
+    /// Run a case and write summary.json, psd.csv and (when solver.output_stride > 0) timeseries.csv into DIR.
+    Run {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Output directory (created if missing; files are replaced atomically).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Threads: the linear support-inactive run and the nonlinear run go in parallel with 2; results do not depend on it.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// No progress bar and no summary table.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SupportsAs {
+    /// Translations and torsion fixed at every support node.
+    Pinned,
+    /// All six DOFs fixed at every support node.
+    Clamped,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = dispatch(cli) {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { case } => check(&case),
+        Command::Modes {
+            case,
+            supports,
+            json,
+            shapes,
+        } => modes(&case, supports, json, shapes.as_deref()),
+        Command::Run {
+            case,
+            out,
+            threads,
+            quiet,
+        } => run(&case, &out, threads, quiet),
+    }
+}
+
+fn load(path: &Path) -> Result<fretsim_io::LoadedCase> {
+    let loaded = fretsim_io::load_case(path).with_context(|| format!("case {}", path.display()))?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(loaded)
+}
+
+fn check(path: &Path) -> Result<()> {
+    let loaded = load(path)?;
+    print!("{}", loaded.resolved.to_toml());
+    Ok(())
+}
+
+fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&Path>) -> Result<()> {
+    let loaded = load(path)?;
+    let case = &loaded.case;
+    let constraint = supports.map(|s| match s {
+        SupportsAs::Pinned => NodeConstraint::PINNED,
+        SupportsAs::Clamped => NodeConstraint::CLAMPED,
+    });
+    let (basis, ja) = simulation::modes_of(case, constraint)?;
+    if let Some(p) = shapes {
+        let mut s = String::from("node,x_m");
+        for i in 0..basis.n_modes() {
+            s.push_str(&format!(",mode{}_uy,mode{}_uz", i + 1, i + 1));
+        }
+        s.push('\n');
+        for (n, x) in case.tube.node_x_m.iter().enumerate() {
+            s.push_str(&format!("{n},{x:.9e}"));
+            for i in 0..basis.n_modes() {
+                let uy = basis.shapes[(fretsim_core::tube::dof_index(n, Dof::Uy), i)];
+                let uz = basis.shapes[(fretsim_core::tube::dof_index(n, Dof::Uz), i)];
+                s.push_str(&format!(",{uy:.9e},{uz:.9e}"));
+            }
+            s.push('\n');
+        }
+        output::write_atomic(p, s.as_bytes())?;
+    }
+    if json {
+        let modes: Vec<serde_json::Value> = (0..basis.n_modes())
+            .map(|i| {
+                serde_json::json!({
+                    "n": i + 1,
+                    "frequency_hz": basis.frequencies_hz[i],
+                    "plane": basis.planes[i].as_str(),
+                    "modal_mass_kg": basis.modal_mass_unit_peak(i),
+                    "joint_acceptance": ja[i],
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "modes": modes }))?);
+    } else {
+        let what = match supports {
+            None => "supports inactive",
+            Some(SupportsAs::Pinned) => "supports pinned",
+            Some(SupportsAs::Clamped) => "supports clamped",
+        };
+        println!("{} modes of {} ({what})", basis.n_modes(), case.name);
+        println!("{:>4} {:>12} {:>8} {:>14} {:>10}", "n", "f [Hz]", "plane", "m_peak [kg]", "J");
+        for i in 0..basis.n_modes() {
+            println!(
+                "{:>4} {:>12.3} {:>8} {:>14.5e} {:>10.5}",
+                i + 1,
+                basis.frequencies_hz[i],
+                basis.planes[i].as_str(),
+                basis.modal_mass_unit_peak(i),
+                ja[i]
+            );
+        }
+        println!("residual {:.2e}, |Phi^T M Phi - I| {:.2e}", basis.max_residual, basis.max_orthonormality_error);
+    }
+    Ok(())
+}
+
+fn contact_types(case: &Case) -> Vec<(String, Vec<ContactType>)> {
+    case.supports
+        .iter()
+        .map(|s| {
+            let t = match s.model {
+                ContactModel::Point => vec![ContactType::Point],
+                ContactModel::FiniteWidth { .. } => vec![ContactType::Segment, ContactType::Edge],
+            };
+            (s.name.clone(), t)
+        })
+        .collect()
+}
+
+fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
+    let loaded = load(path)?;
+    let case = &loaded.case;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
+    let ts_path = out.join("timeseries.csv");
+    let mut writer = if case.solver.output_stride > 0 {
+        TimeseriesWriter::create(&ts_path, &contact_types(case))?
+    } else {
+        TimeseriesWriter::disabled()
+    };
+    let bar = if !quiet && std::io::stderr().is_terminal() {
+        let pb = indicatif::ProgressBar::new(1000);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent}% eta {eta}")
+                .expect("valid template"),
+        );
+        Some(pb)
+    } else {
+        None
+    };
+    if let Some(pb) = bar.clone() {
+        writer.progress = Some(Box::new(move |f| pb.set_position((f * 1000.0) as u64)));
+    }
+    let t0 = Instant::now();
+    let result = simulation::run(case, RunOptions { threads: threads.max(1) }, &mut writer);
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(pb) = &bar {
+        pb.finish_and_clear();
+    }
+    let mut result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            writer.finish(false)?;
+            return Err(e).context("simulation failed; no result was written");
+        }
+    };
+    result.solver.wall_s = wall;
+    let case_json = loaded.resolved.to_json_value();
+    let doc = match output::summary_json(&result, case.seed, case_json, &path.display().to_string()) {
+        Ok(d) => d,
+        Err(e) => {
+            writer.finish(false)?;
+            return Err(e.into());
+        }
+    };
+    writer.finish(true)?;
+    let names: Vec<String> = case.supports.iter().map(|s| s.name.clone()).collect();
+    output::write_psd(&out.join("psd.csv"), &names, &result.psd)?;
+    output::write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    for w in &result.warnings {
+        eprintln!("warning: {w}");
+    }
+    if !quiet {
+        print_table(case, &result, out);
+    }
+    Ok(())
+}
+
+fn print_table(case: &Case, r: &SimulationResult, out: &Path) {
+    let s = &r.solver;
+    let sim_t = s.steps as f64 * s.dt_s;
+    println!(
+        "{}: {} steps of {:.3e} s, {} modes, {:.2} iterations/step (max {}, capped {}), {:.2} s wall ({:.2} simulated s per wall s, {:.0} ns/step)",
+        case.name,
+        s.steps,
+        s.dt_s,
+        s.modes,
+        s.mean_iterations,
+        s.max_iterations,
+        s.capped_steps,
+        s.wall_s,
+        sim_t / s.wall_s.max(1e-12),
+        s.wall_s / s.steps.max(1) as f64 * 1e9
+    );
+    println!(
+        "energy: input {:.4e} W, dissipated {:.4e} W, residual {:.1e}; W_tur {:.4e} W, F_tur {:.4e} N/m",
+        r.energy.input_power_w, r.energy.dissipated_power_w, r.energy.relative_residual, r.forcing.w_tur_w, r.forcing.f_tur_n_per_m
+    );
+    println!(
+        "{:<12} {:<8} {:>10} {:>8} {:>11} {:>9} {:>11} {:>9} {:>9}",
+        "support", "type", "d_rsi[m]", "Cr/drsi", "Frms[N]", "ratio", "W_N[W]", "imp/s", "f_pk[Hz]"
+    );
+    for sp in &r.supports {
+        println!(
+            "{:<12} {:<8} {:>10.3e} {:>8.3} {:>11.4e} {:>9.4} {:>11.4e} {:>9.1} {:>9.1}",
+            sp.name,
+            "total",
+            sp.d_rsi_m,
+            sp.clearance_over_d_rsi,
+            sp.total.rms_impact_force_n,
+            sp.total.contact_ratio,
+            sp.total.normal_work_rate_w,
+            sp.total.impacts_per_s,
+            sp.psd_peak_hz.unwrap_or(0.0)
+        );
+        for (t, ts) in &sp.by_type {
+            println!(
+                "{:<12} {:<8} {:>10} {:>8} {:>11.4e} {:>9.4} {:>11.4e} {:>9.1}",
+                "", t, "", "", ts.rms_impact_force_n, ts.contact_ratio, ts.normal_work_rate_w, ts.impacts_per_s
+            );
+        }
+    }
+    println!("results in {}", out.display());
+}

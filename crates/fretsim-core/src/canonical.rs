@@ -1,0 +1,135 @@
+//! Canonical problems with known answers, shared by tests, examples and
+//! benchmarks: the tubes of HWD05 and simple cases built on them.
+
+use crate::case::{
+    Bar, Case, ContactModel, Damping, Excitation, FlexuralCount, FlowConditions, ForcingSource, Friction,
+    ModeSelection, SolverSettings, Spectrum, Support, SupportGeometry,
+};
+use crate::tube::{NodeConstraint, Section, Tube};
+
+/// Outer diameter of the HWD05 tube (m).
+pub const HWD05_OD_M: f64 = 0.01588;
+/// Wall thickness of the HWD05 tube (m).
+pub const HWD05_WALL_M: f64 = 0.0008;
+/// Young's modulus of the HWD05 tube (Pa).
+pub const HWD05_E_PA: f64 = 106e9;
+/// Equivalent mass per unit length of the HWD05 tube (kg/m).
+pub const HWD05_MASS_KG_PER_M: f64 = 0.32;
+
+/// The HWD05 cantilever (Sect. 3.1): 0.617 m, 30 elements, clamped at x = 0.
+pub fn hwd05_cantilever() -> Tube {
+    let mut t = Tube::uniform(
+        0.617,
+        30,
+        Section::circular_tube(HWD05_OD_M, HWD05_WALL_M),
+        HWD05_E_PA,
+        HWD05_MASS_KG_PER_M,
+    );
+    t.constraints[0] = NodeConstraint::CLAMPED;
+    t
+}
+
+/// Support node of the HWD05 cantilever: the 30th node counted from 1,
+/// 0.0206 m from the tip (index 29).
+pub const HWD05_CANTILEVER_SUPPORT_NODE: usize = 29;
+
+/// The HWD05 two-span tube (Sect. 3.2): 1.19 m, 30 elements, clamped at both
+/// ends; mid span is node 15.
+pub fn hwd05_two_span() -> Tube {
+    let mut t = Tube::uniform(
+        1.19,
+        30,
+        Section::circular_tube(HWD05_OD_M, HWD05_WALL_M),
+        HWD05_E_PA,
+        HWD05_MASS_KG_PER_M,
+    );
+    t.constraints[0] = NodeConstraint::CLAMPED;
+    t.constraints[30] = NodeConstraint::CLAMPED;
+    t
+}
+
+/// The paper's air flow: 1.18 kg/m^3 at 8 m/s on the tube diameter.
+pub fn hwd05_flow() -> FlowConditions {
+    FlowConditions {
+        density_kg_per_m3: 1.18,
+        velocity_m_per_s: 8.0,
+        diameter_m: HWD05_OD_M,
+    }
+}
+
+/// The default smooth turbulence spectrum of the physics notes.
+pub fn smooth_spectrum() -> Spectrum {
+    Spectrum::Smooth {
+        phi0: 1.5e-3,
+        reduced_cutoff: 0.1,
+        beta: 2.7,
+    }
+}
+
+/// A flat-bar pair (normals +y and -y) with the given clearance.
+pub fn flat_bar_pair(clearance_m: f64) -> SupportGeometry {
+    SupportGeometry::Bars(vec![
+        Bar {
+            normal_angle_rad: 0.0,
+            clearance_m,
+        },
+        Bar {
+            normal_angle_rad: std::f64::consts::PI,
+            clearance_m,
+        },
+    ])
+}
+
+/// A support at `node` with the given geometry and model, K = 1e6 N/m, no
+/// impact damping, velocity-limited friction mu = 0.1, V0 = 1 mm/s.
+pub fn support(node: usize, geometry: SupportGeometry, model: ContactModel) -> Support {
+    Support {
+        name: "support".into(),
+        node,
+        geometry,
+        model,
+        contact_stiffness_n_per_m: 1e6,
+        damping_alpha_s_per_m: 0.0,
+        friction: Friction::VelocityLimited {
+            mu: 0.1,
+            v0_m_per_s: 1e-3,
+        },
+    }
+}
+
+/// A case on `tube` with smooth-spectrum lift and drag over the whole tube
+/// in the paper's air flow, `per_plane` flexural modes per plane, 1 %
+/// damping.
+pub fn turbulence_case(tube: Tube, supports: Vec<Support>, per_plane: usize, duration_s: f64, seed: u64) -> Case {
+    let l = tube.length_m();
+    Case {
+        name: "canonical".into(),
+        modes: ModeSelection {
+            flexural: FlexuralCount::PerPlane(per_plane),
+            axial: 0,
+            torsion: 0,
+        },
+        damping: Damping::Uniform(0.01),
+        supports,
+        excitation: Excitation {
+            flow: hwd05_flow(),
+            span_m: (tube.node_x_m[0], tube.node_x_m[0] + l),
+            source: ForcingSource::Turbulence {
+                lift: Some(smooth_spectrum()),
+                drag: Some(smooth_spectrum()),
+                static_drag_n_per_m: 0.0,
+                max_frequency_hz: None,
+            },
+        },
+        solver: SolverSettings {
+            duration_s,
+            transient_s: 0.1 * duration_s,
+            dt_s: None,
+            tolerance: 1e-6,
+            max_iterations: 50,
+            output_stride: 0,
+        },
+        seed,
+        tube,
+    }
+}

@@ -1,0 +1,228 @@
+//! Result writers: `summary.json`, `timeseries.csv`, `psd.csv`, mode tables.
+//!
+//! Every file is written under a temporary name in the output directory and
+//! renamed into place once complete, so a failed or interrupted run never
+//! leaves a partial file under a final name.
+
+use fretsim_core::contact::ContactType;
+use fretsim_core::simulation::{Observer, PsdTable, SimulationResult, StepView};
+use fretsim_core::tube::Dof;
+use serde_json::{Map, Value};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Output errors.
+#[non_exhaustive]
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// A file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// File.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A result value is not a finite number.
+    #[error("result value {path} is not finite (NaN or infinite); nothing was written")]
+    NonFinite {
+        /// JSON path of the value.
+        path: String,
+    },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+    move |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Temporary name beside `path`.
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".tmp");
+    path.with_file_name(name)
+}
+
+/// Write `bytes` to `path` atomically (temporary file, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let tmp = temporary_path(path);
+    std::fs::write(&tmp, bytes).map_err(io_err(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+/// Find the first value that is null (serde_json's encoding of a
+/// non-finite float) in a JSON tree.
+pub fn find_null(v: &Value, path: &str) -> Option<String> {
+    match v {
+        Value::Null => Some(path.to_string()),
+        Value::Array(a) => a.iter().enumerate().find_map(|(i, x)| find_null(x, &format!("{path}[{i}]"))),
+        Value::Object(o) => o.iter().find_map(|(k, x)| {
+            let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+            find_null(x, &p)
+        }),
+        _ => None,
+    }
+}
+
+/// The `summary.json` document: version, seed, resolved case, results.
+pub fn summary_json(result: &SimulationResult, seed: u64, case: Value, case_file: &str) -> Result<Value, OutputError> {
+    let mut doc = Map::new();
+    doc.insert("fretsim_version".into(), Value::from(fretsim_core::VERSION));
+    doc.insert("seed".into(), Value::from(seed));
+    doc.insert("case_file".into(), Value::from(case_file));
+    doc.insert("case".into(), case);
+    let r = serde_json::to_value(result).expect("results serialise");
+    if let Some(p) = find_null(&r, "") {
+        return Err(OutputError::NonFinite { path: p });
+    }
+    if let Value::Object(o) = r {
+        for (k, v) in o {
+            doc.insert(k, v);
+        }
+    }
+    Ok(Value::Object(doc))
+}
+
+/// Write `psd.csv`: frequency and the lift/drag displacement PSD of every
+/// support (m^2/Hz).
+pub fn write_psd(path: &Path, names: &[String], psd: &PsdTable) -> Result<(), OutputError> {
+    let mut s = String::from("frequency_hz");
+    for n in names {
+        s.push_str(&format!(",{n}_y_m2_per_hz,{n}_z_m2_per_hz"));
+    }
+    s.push('\n');
+    for (i, f) in psd.frequency_hz.iter().enumerate() {
+        s.push_str(&format!("{f:.6e}"));
+        for p in &psd.supports {
+            s.push_str(&format!(",{:.6e},{:.6e}", p[0].get(i).copied().unwrap_or(0.0), p[1].get(i).copied().unwrap_or(0.0)));
+        }
+        s.push('\n');
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+/// Streams the time history at the output stride to `timeseries.csv`.
+///
+/// Columns: `time_s`, then per support `NAME_y_m`, `NAME_z_m` (PCN
+/// displacement), and per contact type of the support
+/// `NAME_fn_TYPE_N` (normal force), `NAME_ff_TYPE_N` (friction force
+/// magnitude); finite-width supports add `NAME_b_m` (segment contact
+/// length).
+pub struct TimeseriesWriter {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: Option<BufWriter<File>>,
+    types: Vec<Vec<ContactType>>,
+    error: Option<std::io::Error>,
+    /// Optional progress callback.
+    pub progress: Option<Box<dyn FnMut(f64) + Send>>,
+}
+
+impl TimeseriesWriter {
+    /// Open `path` (under a temporary name) for supports with these names
+    /// and contact-type lists.
+    pub fn create(path: &Path, supports: &[(String, Vec<ContactType>)]) -> Result<Self, OutputError> {
+        let tmp = temporary_path(path);
+        let f = File::create(&tmp).map_err(io_err(&tmp))?;
+        let mut out = BufWriter::with_capacity(1 << 20, f);
+        let mut header = String::from("time_s");
+        for (n, types) in supports {
+            header.push_str(&format!(",{n}_y_m,{n}_z_m"));
+            for t in types {
+                header.push_str(&format!(",{n}_fn_{0}_N,{n}_ff_{0}_N", t.as_str()));
+            }
+            if types.contains(&ContactType::Segment) {
+                header.push_str(&format!(",{n}_b_m"));
+            }
+        }
+        header.push('\n');
+        out.write_all(header.as_bytes()).map_err(io_err(&tmp))?;
+        Ok(TimeseriesWriter {
+            path: path.to_path_buf(),
+            tmp,
+            out: Some(out),
+            types: supports.iter().map(|s| s.1.clone()).collect(),
+            error: None,
+            progress: None,
+        })
+    }
+
+    /// A writer that writes nothing (progress only).
+    pub fn disabled() -> Self {
+        TimeseriesWriter {
+            path: PathBuf::new(),
+            tmp: PathBuf::new(),
+            out: None,
+            types: Vec::new(),
+            error: None,
+            progress: None,
+        }
+    }
+
+    /// Flush and rename into place; or remove the temporary file on error.
+    pub fn finish(mut self, keep: bool) -> Result<(), OutputError> {
+        let Some(out) = self.out.take() else { return Ok(()) };
+        if let Some(e) = self.error.take() {
+            let _ = std::fs::remove_file(&self.tmp);
+            return Err(OutputError::Io { path: self.tmp, source: e });
+        }
+        let res = out.into_inner().map_err(|e| e.into_error()).and_then(|f| f.sync_all());
+        if let Err(e) = res {
+            let _ = std::fs::remove_file(&self.tmp);
+            return Err(OutputError::Io { path: self.tmp, source: e });
+        }
+        if keep {
+            std::fs::rename(&self.tmp, &self.path).map_err(io_err(&self.path))
+        } else {
+            let _ = std::fs::remove_file(&self.tmp);
+            Ok(())
+        }
+    }
+}
+
+impl Observer for TimeseriesWriter {
+    fn on_output(&mut self, view: &StepView<'_>) {
+        let Some(out) = self.out.as_mut() else { return };
+        if self.error.is_some() {
+            return;
+        }
+        let mut line = format!("{:.9e}", view.time_s);
+        for (k, s) in view.supports.iter().enumerate() {
+            let o = view.offsets[k] + s.pcn_offset();
+            line.push_str(&format!(
+                ",{:.6e},{:.6e}",
+                view.u_c[o + Dof::Uy as usize],
+                view.u_c[o + Dof::Uz as usize]
+            ));
+            let mut fnt = [0.0; 3];
+            let mut fft = [0.0; 3];
+            let mut b = 0.0;
+            for so in s.outputs() {
+                if so.normal_n > 0.0 {
+                    fnt[so.kind.index()] += so.normal_n;
+                    fft[so.kind.index()] += (so.friction_n[0].powi(2) + so.friction_n[1].powi(2)).sqrt();
+                    b += so.length_m;
+                }
+            }
+            for t in &self.types[k] {
+                line.push_str(&format!(",{:.6e},{:.6e}", fnt[t.index()], fft[t.index()]));
+            }
+            if self.types[k].contains(&ContactType::Segment) {
+                line.push_str(&format!(",{b:.6e}"));
+            }
+        }
+        line.push('\n');
+        if let Err(e) = out.write_all(line.as_bytes()) {
+            self.error = Some(e);
+        }
+    }
+
+    fn on_progress(&mut self, fraction: f64) {
+        if let Some(p) = self.progress.as_mut() {
+            p(fraction);
+        }
+    }
+}

@@ -86,12 +86,7 @@ fn hermite_mass(l: f64) -> [[f64; 4]; 4] {
 }
 
 /// Adds `factor * block` at local indices `idx` of a 12x12 element matrix.
-fn scatter<const N: usize>(
-    out: &mut [[f64; 12]; 12],
-    idx: [usize; N],
-    block: &[[f64; N]; N],
-    factor: f64,
-) {
+fn scatter<const N: usize>(out: &mut [[f64; 12]; 12], idx: [usize; N], block: &[[f64; N]; N], factor: f64) {
     for (a, &i) in idx.iter().enumerate() {
         for (b, &j) in idx.iter().enumerate() {
             out[i][j] += factor * block[a][b];
@@ -232,13 +227,7 @@ mod tests {
     use crate::tube::{dof_index, Section};
 
     fn paper_tube(n_el: usize) -> Tube {
-        Tube::uniform(
-            0.617,
-            n_el,
-            Section::circular_tube(0.01588, 0.0008),
-            106e9,
-            0.32,
-        )
+        Tube::uniform(0.617, n_el, Section::circular_tube(0.01588, 0.0008), 106e9, 0.32)
     }
 
     /// A tube with unequal elements, to exercise per-element lengths.
@@ -410,9 +399,7 @@ mod tests {
         for dof in [Dof::Ux, Dof::Rx] {
             let f = line_load_vector(&t, x0, x1, dof);
             let total: f64 = (0..t.n_nodes()).map(|n| f[dof_index(n, dof)]).sum();
-            let moment: f64 = (0..t.n_nodes())
-                .map(|n| t.node_x_m[n] * f[dof_index(n, dof)])
-                .sum();
+            let moment: f64 = (0..t.n_nodes()).map(|n| t.node_x_m[n] * f[dof_index(n, dof)]).sum();
             assert!((total - (x1 - x0)).abs() < 1e-15);
             assert!((moment - 0.5 * (x1 * x1 - x0 * x0)).abs() < 1e-15);
         }
@@ -458,11 +445,7 @@ mod tests {
         ];
         for k in 0..4 {
             let want = pb[k] - pa[k];
-            assert!(
-                (got[k] - want).abs() < 1e-14 * le,
-                "k={k}: {} vs {want}",
-                got[k]
-            );
+            assert!((got[k] - want).abs() < 1e-14 * le, "k={k}: {} vs {want}", got[k]);
         }
         // Distributed moment: int N' dx = N(b) - N(a).
         let f = line_load_vector(&t, xa + a * le, xa + b * le, Dof::Sy);

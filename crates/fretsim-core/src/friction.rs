@@ -82,13 +82,7 @@ fn opposing(v: [f64; 2], magnitude: f64) -> [f64; 2] {
 
 /// Trial friction force for normal force `fn_n`, sliding velocity `v` and
 /// contact-point position `pos` (`[t, a]`, m; used by SDFM).
-pub fn trial(
-    law: &Friction,
-    slot: &FrictionSlot,
-    fn_n: f64,
-    v: [f64; 2],
-    pos: [f64; 2],
-) -> FrictionTrial {
+pub fn trial(law: &Friction, slot: &FrictionSlot, fn_n: f64, v: [f64; 2], pos: [f64; 2]) -> FrictionTrial {
     if fn_n <= 0.0 {
         return FrictionTrial::Force {
             force: [0.0, 0.0],
@@ -144,10 +138,7 @@ pub fn trial(
                 // the step keep opposing the previous direction (the commit
                 // then starts adherence)
                 let pv = slot.prev_velocity;
-                let dir = if slot.in_contact
-                    && v[0] * pv[0] + v[1] * pv[1] <= 0.0
-                    && norm2(pv) > TINY_VELOCITY
-                {
+                let dir = if slot.in_contact && v[0] * pv[0] + v[1] * pv[1] <= 0.0 && norm2(pv) > TINY_VELOCITY {
                     pv
                 } else {
                     v
@@ -159,12 +150,9 @@ pub fn trial(
             }
         }
         Friction::ForceBalance {
-            mu_dynamic,
-            v0_m_per_s,
-            ..
+            mu_dynamic, v0_m_per_s, ..
         } => {
-            let reversed = slot.in_contact
-                && (v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1]) < 0.0;
+            let reversed = slot.in_contact && (v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1]) < 0.0;
             let slow = norm2(v) < v0_m_per_s || norm2(slot.prev_velocity) < v0_m_per_s;
             if (slot.sticking && slot.in_contact) || slow || reversed || slot.latched {
                 FrictionTrial::StickCandidate
@@ -183,14 +171,10 @@ pub fn trial(
 pub fn resolve_stick(law: &Friction, fn_n: f64, lambda: [f64; 2]) -> ([f64; 2], bool) {
     let (mu_s, mu_d) = match *law {
         Friction::ForceBalance {
-            mu_static,
-            mu_dynamic,
-            ..
+            mu_static, mu_dynamic, ..
         }
         | Friction::SpringDamper {
-            mu_static,
-            mu_dynamic,
-            ..
+            mu_static, mu_dynamic, ..
         } => (mu_static, mu_dynamic),
         Friction::VelocityLimited { mu, .. } => (mu, mu),
         Friction::None => (0.0, 0.0),
@@ -238,8 +222,7 @@ pub fn commit(
             } else if v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1] < 0.0 {
                 slot.sticking = true;
                 let Friction::SpringDamper {
-                    stiffness_n_per_m: k,
-                    ..
+                    stiffness_n_per_m: k, ..
                 } = *law
                 else {
                     unreachable!()
@@ -260,13 +243,9 @@ pub fn commit(
 pub fn latch(law: &Friction, slot: &mut FrictionSlot, outcome: &FrictionTrial) {
     match (law, outcome) {
         (Friction::ForceBalance { .. }, FrictionTrial::StickCandidate) => slot.latched = true,
-        (
-            Friction::SpringDamper { .. },
-            FrictionTrial::Force {
-                sticking: false,
-                force,
-            },
-        ) if slot.sticking && slot.in_contact && !slot.latched => {
+        (Friction::SpringDamper { .. }, FrictionTrial::Force { sticking: false, force })
+            if slot.sticking && slot.in_contact && !slot.latched =>
+        {
             let m = norm2(*force);
             if m > 0.0 {
                 slot.latched = true;
@@ -293,13 +272,11 @@ mod tests {
             v0_m_per_s: 1e-3,
         };
         let s = FrictionSlot::default();
-        let FrictionTrial::Force { force, .. } = trial(&law, &s, 10.0, [5e-4, 0.0], [0.0; 2])
-        else {
+        let FrictionTrial::Force { force, .. } = trial(&law, &s, 10.0, [5e-4, 0.0], [0.0; 2]) else {
             panic!("VLFM gives a force")
         };
         assert!((force[0] + 0.5).abs() < 1e-12);
-        let FrictionTrial::Force { force, .. } = trial(&law, &s, 10.0, [0.0, -0.3], [0.0; 2])
-        else {
+        let FrictionTrial::Force { force, .. } = trial(&law, &s, 10.0, [0.0, -0.3], [0.0; 2]) else {
             panic!("VLFM gives a force")
         };
         assert!((force[1] - 1.0).abs() < 1e-12 && force[0] == 0.0);

@@ -128,13 +128,7 @@ pub struct Integrator {
 impl Integrator {
     /// New integrator for `sys` with time step `dt` (s), tolerance `eps_F`
     /// and iteration cap. `supports` receive their flexibility blocks.
-    pub fn new(
-        sys: ModalSystem,
-        dt: f64,
-        tol: f64,
-        max_iter: u32,
-        supports: &mut [SupportContact],
-    ) -> Integrator {
+    pub fn new(sys: ModalSystem, dt: f64, tol: f64, max_iter: u32, supports: &mut [SupportContact]) -> Integrator {
         let nm = sys.n_modes();
         let nc = sys.n_contact_dofs;
         let k_hat_inv: Vec<f64> = (0..nm)
@@ -147,11 +141,7 @@ impl Integrator {
         for a in 0..nc {
             for b in 0..nc {
                 flex[a * nc + b] = (0..nm)
-                    .map(|i| {
-                        sys.contact_shapes[a * nm + i]
-                            * k_hat_inv[i]
-                            * sys.contact_shapes[b * nm + i]
-                    })
+                    .map(|i| sys.contact_shapes[a * nm + i] * k_hat_inv[i] * sys.contact_shapes[b * nm + i])
                     .sum();
             }
         }
@@ -346,8 +336,7 @@ impl Integrator {
                 let v_new = self.v_star[a] + two_dt * gf;
                 // contact work, trapezoidal: the exact discrete work of
                 // average-acceleration Newmark
-                self.energy.contact_work_j +=
-                    (u_new - st.u_c[a]) * 0.5 * (self.f_old[a] + st.f_c[a]);
+                self.energy.contact_work_j += (u_new - st.u_c[a]) * 0.5 * (self.f_old[a] + st.f_c[a]);
                 st.u_c[a] = u_new;
                 st.v_c[a] = v_new;
             }

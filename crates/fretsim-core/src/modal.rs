@@ -254,19 +254,13 @@ fn validate(tube: &Tube) -> Result<(), ModalError> {
         return bad(format!("{n} nodes, at least 2 needed"));
     }
     if tube.constraints.len() != n {
-        return bad(format!(
-            "{} constraints for {n} nodes",
-            tube.constraints.len()
-        ));
+        return bad(format!("{} constraints for {n} nodes", tube.constraints.len()));
     }
     if tube.node_x_m.iter().any(|x| !x.is_finite()) {
         return bad("non-finite node position".into());
     }
     if let Some(i) = tube.node_x_m.windows(2).position(|w| w[1] <= w[0]) {
-        return bad(format!(
-            "node positions not strictly increasing at node {}",
-            i + 1
-        ));
+        return bad(format!("node positions not strictly increasing at node {}", i + 1));
     }
     let positive = [
         ("Young's modulus", tube.youngs_modulus_pa),
@@ -323,9 +317,7 @@ fn rigid_count(plane: Plane, constraints: &[NodeConstraint]) -> usize {
 fn mass_scaling(m: &DMatrix<f64>, plane: Plane) -> Result<DVector<f64>, ModalError> {
     let d = m.diagonal();
     if d.iter().any(|&v| !(v.is_finite() && v > 0.0)) {
-        return Err(ModalError::MassNotPositiveDefinite {
-            plane: plane.as_str(),
-        });
+        return Err(ModalError::MassNotPositiveDefinite { plane: plane.as_str() });
     }
     Ok(d.map(|v| 1.0 / v.sqrt()))
 }
@@ -501,11 +493,7 @@ pub fn unconstrained_modes(
     let (k, m) = beam::assemble(tube);
     let mut solved: Vec<GroupModes> = Vec::with_capacity(4);
     for (g, &plane) in groups.iter().enumerate() {
-        let free = if wanted[g] > 0 {
-            frees[g].clone()
-        } else {
-            Vec::new()
-        };
+        let free = if wanted[g] > 0 { frees[g].clone() } else { Vec::new() };
         // The z bending matrices equal the y ones entry for entry (same EI,
         // m and Hermite matrices, DOF indices shifted by one), so with the
         // same constraint pattern the z solution is the y one moved over:
@@ -923,10 +911,7 @@ mod tests {
         };
         assert!(matches!(
             unconstrained_modes(&t, &[], &sel),
-            Err(ModalError::NotEnoughModes {
-                plane: "flexural",
-                ..
-            })
+            Err(ModalError::NotEnoughModes { plane: "flexural", .. })
         ));
         let sel = ModeSelection {
             flexural: FlexuralCount::PerPlane(1),
@@ -966,14 +951,10 @@ mod tests {
             unconstrained_modes(&t, &[], &per_plane(2)),
             Err(ModalError::InvalidTube(_))
         ));
-        let e =
-            unconstrained_modes(&good, &[(31, NodeConstraint::PINNED)], &per_plane(2)).unwrap_err();
+        let e = unconstrained_modes(&good, &[(31, NodeConstraint::PINNED)], &per_plane(2)).unwrap_err();
         assert!(matches!(
             e,
-            ModalError::ConstraintNodeOutOfRange {
-                node: 31,
-                n_nodes: 31
-            }
+            ModalError::ConstraintNodeOutOfRange { node: 31, n_nodes: 31 }
         ));
         println!("{e}");
     }
@@ -1087,9 +1068,7 @@ mod tests {
             }
         }
         // Joint acceptances of axial / torsion modes are 0.
-        assert!(joint_acceptances(&t, &b, (0.0, l))
-            .iter()
-            .all(|&j| j == 0.0));
+        assert!(joint_acceptances(&t, &b, (0.0, l)).iter().all(|&j| j == 0.0));
         // Unit-peak modal mass of the first clamped-free rod mode
         // sin(pi x / 2L): m L / 2 (axial, kg) and I_t L / 2 (torsion, kg m^2).
         for (c, p) in b.planes.iter().enumerate().filter(|(c, _)| *c < 2) {
@@ -1151,8 +1130,7 @@ mod tests {
             let j = joint_acceptances(&t, &b, span);
             for (c, &jc) in j.iter().enumerate() {
                 let norm = integrate_mode(&t, &b, c, 0.0, l, true);
-                let direct =
-                    integrate_mode(&t, &b, c, span.0, span.1.min(l), false) * (l / norm).sqrt() / l;
+                let direct = integrate_mode(&t, &b, c, span.0, span.1.min(l), false) * (l / norm).sqrt() / l;
                 let rel = ((jc - direct) / direct).abs();
                 worst = worst.max(rel);
                 assert!(rel < 1e-10, "span {span:?} mode {c}: {jc} vs {direct}");
@@ -1195,10 +1173,7 @@ mod tests {
         // mass m L / 4.
         let mm = b.modal_mass_unit_peak(0);
         let rel = (mm / (M * l / 4.0) - 1.0).abs();
-        println!(
-            "unit-peak modal mass {mm} vs m L/4 {}: rel {rel:e}",
-            M * l / 4.0
-        );
+        println!("unit-peak modal mass {mm} vs m L/4 {}: rel {rel:e}", M * l / 4.0);
         assert!(rel < 1e-4);
     }
 

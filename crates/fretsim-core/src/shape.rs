@@ -82,11 +82,7 @@ mod tests {
     #[test]
     fn gauss4_integrates_degree_seven_exactly() {
         // int_{-1}^{1} x^6 dx = 2/7
-        let s: f64 = GAUSS4_X
-            .iter()
-            .zip(GAUSS4_W)
-            .map(|(x, w)| w * x.powi(6))
-            .sum();
+        let s: f64 = GAUSS4_X.iter().zip(GAUSS4_W).map(|(x, w)| w * x.powi(6)).sum();
         assert!((s - 2.0 / 7.0).abs() < 1e-15);
     }
 }

@@ -15,9 +15,7 @@
 //! Steps 3 and 4 are independent and run on two threads when allowed; the
 //! numbers do not depend on the thread count.
 
-use crate::case::{
-    Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry,
-};
+use crate::case::{Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
 use crate::contact::{ContactType, SupportContact};
 use crate::excitation::{self, ExcitationError};
 use crate::integrator::{Integrator, IterationStats, ModalSystem, State};
@@ -46,7 +44,9 @@ pub enum SimulationError {
         message: String,
     },
     /// A non-finite number appeared in the response.
-    #[error("the response became non-finite at t = {time_s} s (step {step}); reduce dt_s or check the contact stiffness")]
+    #[error(
+        "the response became non-finite at t = {time_s} s (step {step}); reduce dt_s or check the contact stiffness"
+    )]
     NonFinite {
         /// Time (s).
         time_s: f64,
@@ -121,10 +121,7 @@ pub struct Prepared {
 }
 
 /// Modal basis and modal quantities for `fretsim modes`.
-pub fn modes_of(
-    case: &Case,
-    supports_as: Option<NodeConstraint>,
-) -> Result<(ModalBasis, Vec<f64>), SimulationError> {
+pub fn modes_of(case: &Case, supports_as: Option<NodeConstraint>) -> Result<(ModalBasis, Vec<f64>), SimulationError> {
     let extra: Vec<(usize, NodeConstraint)> = match supports_as {
         Some(c) => case.supports.iter().map(|s| (s.node, c)).collect(),
         None => Vec::new(),
@@ -164,8 +161,7 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         None => dt_rule_s,
     };
     let n_steps = (case.solver.duration_s / dt_s).round().max(1.0) as usize;
-    let first_analysed_step =
-        ((case.solver.transient_s / dt_s).round() as usize).min(n_steps.saturating_sub(1));
+    let first_analysed_step = ((case.solver.transient_s / dt_s).round() as usize).min(n_steps.saturating_sub(1));
     let span = case.excitation.span_m;
     let g_lift = modal::modal_participation(
         &basis,
@@ -184,11 +180,8 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         .fold(0.0, f64::max);
     let nyquist = 0.5 / dt_s;
     let max_frequency_hz = match &case.excitation.source {
-        ForcingSource::Turbulence {
-            max_frequency_hz, ..
-        } => {
-            let f = max_frequency_hz
-                .unwrap_or(1.5 * f_top.max(basis.frequencies_hz.last().copied().unwrap_or(0.0)));
+        ForcingSource::Turbulence { max_frequency_hz, .. } => {
+            let f = max_frequency_hz.unwrap_or(1.5 * f_top.max(basis.frequencies_hz.last().copied().unwrap_or(0.0)));
             if f > nyquist {
                 if max_frequency_hz.is_some() {
                     warnings.push(format!("excitation.max_frequency_hz = {f} Hz is above the Nyquist frequency of the time step ({nyquist} Hz): capped"));
@@ -256,17 +249,13 @@ pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, S
         } => {
             let fmax = prep.max_frequency_hz;
             let mut perr: f64 = 0.0;
-            let mut synth = |s: &Option<Spectrum>,
-                             stream: u64|
-             -> Result<(Vec<f64>, f64), SimulationError> {
+            let mut synth = |s: &Option<Spectrum>, stream: u64| -> Result<(Vec<f64>, f64), SimulationError> {
                 match s {
                     None => Ok((vec![0.0; n], 0.0)),
                     Some(sp) => {
                         let r = excitation::synthesise(sp, &flow, n, dt, fmax, case.seed, stream)?;
                         if r.target_variance > 0.0 {
-                            perr = perr.max(
-                                (r.record_variance - r.target_variance).abs() / r.target_variance,
-                            );
+                            perr = perr.max((r.record_variance - r.target_variance).abs() / r.target_variance);
                         }
                         Ok((r.samples, r.target_variance))
                     }
@@ -372,13 +361,7 @@ pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> Lin
     let sys = modal_system(&prep.basis, &prep.zeta, &[]);
     let mut integ = Integrator::new(sys, prep.dt_s, 1e-9, 1, &mut []);
     let mut p = vec![0.0; nm];
-    modal_force(
-        &prep.g_lift,
-        &prep.g_drag,
-        forcing.lift[0],
-        forcing.drag[0],
-        &mut p,
-    );
+    modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p);
     let mut st = integ.initial_state(vec![0.0; nm], vec![0.0; nm], p.clone(), &mut []);
     let shapes: Vec<[Vec<f64>; 2]> = case
         .supports
@@ -395,13 +378,7 @@ pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> Lin
     let mut sums = vec![[0.0f64; 2]; shapes.len()];
     let mut count = 0u64;
     for k in 1..=prep.n_steps {
-        modal_force(
-            &prep.g_lift,
-            &prep.g_drag,
-            forcing.lift[k],
-            forcing.drag[k],
-            &mut p,
-        );
+        modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[k], forcing.drag[k], &mut p);
         integ.step(&mut st, &p, &mut []);
         if k == prep.first_analysed_step {
             integ.energy = Default::default();
@@ -421,13 +398,7 @@ pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> Lin
     LinearRun {
         rms_displacement_m: sums
             .iter()
-            .map(|s| {
-                [
-                    (s[0] / n).sqrt(),
-                    (s[1] / n).sqrt(),
-                    ((s[0] + s[1]) / n).sqrt(),
-                ]
-            })
+            .map(|s| [(s[0] / n).sqrt(), (s[1] / n).sqrt(), ((s[0] + s[1]) / n).sqrt()])
             .collect(),
         input_power_w: integ.energy.input_j / t,
         dissipated_power_w: integ.energy.modal_damping_j / t,
@@ -602,10 +573,7 @@ pub struct SimulationResult {
 pub fn support_clearance(g: &SupportGeometry) -> f64 {
     match g {
         SupportGeometry::DrilledHole { clearance_m } => *clearance_m,
-        SupportGeometry::Bars(b) => b
-            .iter()
-            .map(|b| b.clearance_m)
-            .fold(f64::INFINITY, f64::min),
+        SupportGeometry::Bars(b) => b.iter().map(|b| b.clearance_m).fold(f64::INFINITY, f64::min),
     }
 }
 
@@ -647,13 +615,7 @@ fn nonlinear_run(
         &mut supports,
     );
     let mut p = vec![0.0; nm];
-    modal_force(
-        &prep.g_lift,
-        &prep.g_drag,
-        forcing.lift[0],
-        forcing.drag[0],
-        &mut p,
-    );
+    modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p);
     let mut st: State = integ.initial_state(vec![0.0; nm], vec![0.0; nm], p.clone(), &mut supports);
     let decimation = ((0.5 / PSD_NYQUIST_HZ) / prep.dt_s).floor().max(1.0) as usize;
     let analysed = prep.n_steps - prep.first_analysed_step;
@@ -672,22 +634,12 @@ fn nonlinear_run(
         });
     }
     let progress_every = (prep.n_steps / 200).max(1);
-    let contact_energy = |sup: &[SupportContact]| -> f64 {
-        sup.iter()
-            .flat_map(|s| s.outputs())
-            .map(|o| o.energy_j)
-            .sum()
-    };
+    let contact_energy =
+        |sup: &[SupportContact]| -> f64 { sup.iter().flat_map(|s| s.outputs()).map(|o| o.energy_j).sum() };
     let mut e_start = integ.mechanical_energy(&st);
     let mut u_start = contact_energy(&supports);
     for k in 1..=prep.n_steps {
-        modal_force(
-            &prep.g_lift,
-            &prep.g_drag,
-            forcing.lift[k],
-            forcing.drag[k],
-            &mut p,
-        );
+        modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[k], forcing.drag[k], &mut p);
         integ.step(&mut st, &p, &mut supports);
         if k == prep.first_analysed_step {
             integ.energy = Default::default();
@@ -816,9 +768,7 @@ fn summarise(
                 DimensionlessType {
                     rms_impact_force: ratio(ts.rms_impact_force_n, f_tur_l),
                     normal_work_rate: ratio(ts.normal_work_rate_w, w_tur),
-                    contact_pressure: ts
-                        .rms_contact_pressure_n_per_m
-                        .map(|p| ratio(p, forcing.f_tur_n_per_m)),
+                    contact_pressure: ts.rms_contact_pressure_n_per_m.map(|p| ratio(p, forcing.f_tur_n_per_m)),
                 },
             );
             by_type.insert(ty.as_str().to_string(), ts);
@@ -852,9 +802,7 @@ fn summarise(
                 normal_work_rate: ratio(total.normal_work_rate_w, w_tur),
                 contact_pressure: seg_p.map(|p| ratio(p, forcing.f_tur_n_per_m)),
                 width_over_diameter: match s.model {
-                    ContactModel::FiniteWidth { width_m, .. } => {
-                        Some(width_m / case.tube.section.outer_diameter_m)
-                    }
+                    ContactModel::FiniteWidth { width_m, .. } => Some(width_m / case.tube.section.outer_diameter_m),
                     ContactModel::Point => None,
                 },
                 by_type: dim_types,

@@ -69,11 +69,7 @@ impl ForceAccumulator {
         let dt = duration_s / n;
         TypeStats {
             rms_impact_force_n: (self.sum_f2 / n).sqrt(),
-            rms_impact_force_in_contact_n: if nc > 0.0 {
-                (self.sum_f2 / nc).sqrt()
-            } else {
-                0.0
-            },
+            rms_impact_force_in_contact_n: if nc > 0.0 { (self.sum_f2 / nc).sqrt() } else { 0.0 },
             mean_impact_force_n: self.sum_f / n,
             max_impact_force_n: self.max_f,
             contact_ratio: nc / n,
@@ -86,13 +82,7 @@ impl ForceAccumulator {
             normal_work_rate_w: self.sum_work / n,
             friction_power_w: self.sum_friction / n,
             rms_contact_pressure_n_per_m: with_pressure.then(|| (self.sum_p2 / n).sqrt()),
-            mean_contact_length_m: with_pressure.then(|| {
-                if nc > 0.0 {
-                    self.sum_len / nc
-                } else {
-                    0.0
-                }
-            }),
+            mean_contact_length_m: with_pressure.then(|| if nc > 0.0 { self.sum_len / nc } else { 0.0 }),
         }
     }
 }
@@ -125,10 +115,7 @@ pub struct TypeStats {
     #[serde(rename = "friction_power_W")]
     pub friction_power_w: f64,
     /// r.m.s. segment contact pressure, Eq. (34) (N/m); segment only.
-    #[serde(
-        rename = "rms_contact_pressure_N_per_m",
-        skip_serializing_if = "Option::is_none"
-    )]
+    #[serde(rename = "rms_contact_pressure_N_per_m", skip_serializing_if = "Option::is_none")]
     pub rms_contact_pressure_n_per_m: Option<f64>,
     /// Mean segment contact length over segment-contact time (m).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -198,8 +185,7 @@ impl SupportAccumulator {
             let k = t.index();
             self.by_type[k].add(f[k], w[k], pf[k], len[k]);
         }
-        self.total
-            .add(f.iter().sum(), w.iter().sum(), pf.iter().sum(), 0.0);
+        self.total.add(f.iter().sum(), w.iter().sum(), pf.iter().sum(), 0.0);
         self.samples += 1;
         self.sum_y2 += y * y;
         self.sum_z2 += z * z;

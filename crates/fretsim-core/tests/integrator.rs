@@ -85,7 +85,12 @@ fn average_acceleration_conserves_energy_without_damping() {
     let n = omega.len();
     let dt = 2e-5; // coarse for the top mode: w dt = 0.12
     let mut integ = Integrator::new(free_system(omega, vec![0.0; n]), dt, 1e-9, 1, &mut []);
-    let mut st = integ.initial_state(vec![1e-4, -3e-5, 2e-6, 1e-6], vec![0.01, 0.0, -0.02, 0.003], vec![0.0; n], &mut []);
+    let mut st = integ.initial_state(
+        vec![1e-4, -3e-5, 2e-6, 1e-6],
+        vec![0.01, 0.0, -0.02, 0.003],
+        vec![0.0; n],
+        &mut [],
+    );
     let e0 = integ.mechanical_energy(&st);
     let mut drift: f64 = 0.0;
     for _ in 0..200_000 {
@@ -154,7 +159,10 @@ fn impact_on_stiff_stop_lasts_half_a_period() {
     let expected = PI * (m / k).sqrt();
     let dt = expected / 500.0;
     let (dur, v1) = bounce(m, k, 0.0, v0, dt);
-    assert!((dur - expected).abs() <= 2.0 * dt, "contact {dur:e} s vs pi sqrt(m/K) = {expected:e} s");
+    assert!(
+        (dur - expected).abs() <= 2.0 * dt,
+        "contact {dur:e} s vs pi sqrt(m/K) = {expected:e} s"
+    );
     // elastic: rebound speed equals impact speed
     assert!((v1 + v0).abs() < 1e-4 * v0, "rebound {v1} vs {}", -v0);
 }
@@ -163,7 +171,13 @@ fn impact_on_stiff_stop_lasts_half_a_period() {
 fn hunt_crossley_reference(m: f64, k: f64, alpha: f64, v0: f64) -> f64 {
     let h = PI * (m / k).sqrt() / 200_000.0;
     let (mut x, mut v) = (0.0f64, v0);
-    let acc = |x: f64, v: f64| if x > 0.0 { -(k * x * (1.0 + 1.5 * alpha * v)).max(0.0) / m } else { 0.0 };
+    let acc = |x: f64, v: f64| {
+        if x > 0.0 {
+            -(k * x * (1.0 + 1.5 * alpha * v)).max(0.0) / m
+        } else {
+            0.0
+        }
+    };
     loop {
         let (k1x, k1v) = (v, acc(x, v));
         let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
@@ -188,7 +202,10 @@ fn hunt_crossley_restitution_matches_independent_integration() {
         assert!((e - e_ref).abs() < 2e-3, "alpha {alpha}: e = {e} vs reference {e_ref}");
         // and the classical small-damping estimate e ~ 1 - alpha v0
         if alpha * v0 <= 0.1 {
-            assert!((e - (1.0 - alpha * v0)).abs() < 0.1 * alpha * v0, "alpha {alpha}: e = {e}");
+            assert!(
+                (e - (1.0 - alpha * v0)).abs() < 0.1 * alpha * v0,
+                "alpha {alpha}: e = {e}"
+            );
         }
     }
 }

@@ -88,22 +88,14 @@ fn rubbing_mass(friction: Friction, a: f64, dt: f64) -> (f64, f64) {
     (w / m, pf / m)
 }
 
-const REFERENCE: [(f64, f64); 4] = [
-    (15.0, 15.2671),
-    (1.5, 0.409062),
-    (1.01, 2.26164e-4),
-    (0.99, 0.0),
-];
+const REFERENCE: [(f64, f64); 4] = [(15.0, 15.2671), (1.5, 0.409062), (1.01, 2.26164e-4), (0.99, 0.0)];
 
 fn check(friction: Friction, tol: f64, dt: f64) {
     for (a, wref) in REFERENCE {
         let (w, pf) = rubbing_mass(friction, a, dt);
         eprintln!("{friction:?} A = {a}: W_N = {w:.6e} W (reference {wref:.6e}), friction power {pf:.6e} W");
         if wref == 0.0 {
-            assert_eq!(
-                w, 0.0,
-                "A = {a}: permanent stick must give exactly zero work rate"
-            );
+            assert_eq!(w, 0.0, "A = {a}: permanent stick must give exactly zero work rate");
         } else {
             let rel = (w - wref).abs() / wref;
             assert!(

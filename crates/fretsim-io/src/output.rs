@@ -58,9 +58,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 pub fn find_null(v: &Value, path: &str) -> Option<String> {
     match v {
         Value::Null => Some(path.to_string()),
-        Value::Array(a) => a.iter().enumerate().find_map(|(i, x)| find_null(x, &format!("{path}[{i}]"))),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| find_null(x, &format!("{path}[{i}]"))),
         Value::Object(o) => o.iter().find_map(|(k, x)| {
-            let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+            let p = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
             find_null(x, &p)
         }),
         _ => None,
@@ -97,7 +104,11 @@ pub fn write_psd(path: &Path, names: &[String], psd: &PsdTable) -> Result<(), Ou
     for (i, f) in psd.frequency_hz.iter().enumerate() {
         s.push_str(&format!("{f:.6e}"));
         for p in &psd.supports {
-            s.push_str(&format!(",{:.6e},{:.6e}", p[0].get(i).copied().unwrap_or(0.0), p[1].get(i).copied().unwrap_or(0.0)));
+            s.push_str(&format!(
+                ",{:.6e},{:.6e}",
+                p[0].get(i).copied().unwrap_or(0.0),
+                p[1].get(i).copied().unwrap_or(0.0)
+            ));
         }
         s.push('\n');
     }
@@ -167,12 +178,18 @@ impl TimeseriesWriter {
         let Some(out) = self.out.take() else { return Ok(()) };
         if let Some(e) = self.error.take() {
             let _ = std::fs::remove_file(&self.tmp);
-            return Err(OutputError::Io { path: self.tmp, source: e });
+            return Err(OutputError::Io {
+                path: self.tmp,
+                source: e,
+            });
         }
         let res = out.into_inner().map_err(|e| e.into_error()).and_then(|f| f.sync_all());
         if let Err(e) = res {
             let _ = std::fs::remove_file(&self.tmp);
-            return Err(OutputError::Io { path: self.tmp, source: e });
+            return Err(OutputError::Io {
+                path: self.tmp,
+                source: e,
+            });
         }
         if keep {
             std::fs::rename(&self.tmp, &self.path).map_err(io_err(&self.path))

@@ -150,7 +150,10 @@ fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "modes": modes }))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "modes": modes }))?
+        );
     } else {
         let what = match supports {
             None => "supports inactive",
@@ -158,7 +161,10 @@ fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&
             Some(SupportsAs::Clamped) => "supports clamped",
         };
         println!("{} modes of {} ({what})", basis.n_modes(), case.name);
-        println!("{:>4} {:>12} {:>8} {:>14} {:>10}", "n", "f [Hz]", "plane", "m_peak [kg]", "J");
+        println!(
+            "{:>4} {:>12} {:>8} {:>14} {:>10}",
+            "n", "f [Hz]", "plane", "m_peak [kg]", "J"
+        );
         for i in 0..basis.n_modes() {
             println!(
                 "{:>4} {:>12.3} {:>8} {:>14.5e} {:>10.5}",
@@ -169,7 +175,10 @@ fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&
                 ja[i]
             );
         }
-        println!("residual {:.2e}, |Phi^T M Phi - I| {:.2e}", basis.max_residual, basis.max_orthonormality_error);
+        println!(
+            "residual {:.2e}, |Phi^T M Phi - I| {:.2e}",
+            basis.max_residual, basis.max_orthonormality_error
+        );
     }
     Ok(())
 }
@@ -211,7 +220,13 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
         writer.progress = Some(Box::new(move |f| pb.set_position((f * 1000.0) as u64)));
     }
     let t0 = Instant::now();
-    let result = simulation::run(case, RunOptions { threads: threads.max(1) }, &mut writer);
+    let result = simulation::run(
+        case,
+        RunOptions {
+            threads: threads.max(1),
+        },
+        &mut writer,
+    );
     let wall = t0.elapsed().as_secs_f64();
     if let Some(pb) = &bar {
         pb.finish_and_clear();
@@ -235,7 +250,10 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
     writer.finish(true)?;
     let names: Vec<String> = case.supports.iter().map(|s| s.name.clone()).collect();
     output::write_psd(&out.join("psd.csv"), &names, &result.psd)?;
-    output::write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    output::write_atomic(
+        &out.join("summary.json"),
+        serde_json::to_string_pretty(&doc)?.as_bytes(),
+    )?;
     for w in &result.warnings {
         eprintln!("warning: {w}");
     }
@@ -263,7 +281,11 @@ fn print_table(case: &Case, r: &SimulationResult, out: &Path) {
     );
     println!(
         "energy: input {:.4e} W, dissipated {:.4e} W, residual {:.1e}; W_tur {:.4e} W, F_tur {:.4e} N/m",
-        r.energy.input_power_w, r.energy.dissipated_power_w, r.energy.relative_residual, r.forcing.w_tur_w, r.forcing.f_tur_n_per_m
+        r.energy.input_power_w,
+        r.energy.dissipated_power_w,
+        r.energy.relative_residual,
+        r.forcing.w_tur_w,
+        r.forcing.f_tur_n_per_m
     );
     println!(
         "{:<12} {:<8} {:>10} {:>8} {:>11} {:>9} {:>11} {:>9} {:>9}",

@@ -281,14 +281,7 @@ impl SupportContact {
     /// `f_prev` is the force of the previous pseudo-force iteration (the one
     /// `u`, `v` were computed with) and `two_over_dt` the Newmark velocity
     /// factor; both serve the force-balance sticking solve.
-    pub fn evaluate(
-        &mut self,
-        u: &[f64],
-        v: &[f64],
-        f_prev: &[f64],
-        two_over_dt: f64,
-        f: &mut [f64],
-    ) {
+    pub fn evaluate(&mut self, u: &[f64], v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
         let nd = self.n_dofs();
         f[..nd].iter_mut().for_each(|x| *x = 0.0);
         for o in &mut self.outputs {
@@ -300,8 +293,7 @@ impl SupportContact {
             match self.model {
                 ContactModel::Point => self.point_normal(s, u, v, f),
                 ContactModel::FiniteWidth {
-                    gap_stiffness_n_per_m2,
-                    ..
+                    gap_stiffness_n_per_m2, ..
                 } => self.width_normal(s, gap_stiffness_n_per_m2, u, v, f),
             }
         }
@@ -358,8 +350,7 @@ impl SupportContact {
                 }
                 for (ca, &ka) in self.candidates.iter().enumerate() {
                     for r in 0..2 {
-                        a[(2 * ca + r, 2 * cb + s)] =
-                            two_over_dt * dot(&self.rows[ka][r][..nd], &gp);
+                        a[(2 * ca + r, 2 * cb + s)] = two_over_dt * dot(&self.rows[ka][r][..nd], &gp);
                     }
                 }
             }
@@ -377,9 +368,7 @@ impl SupportContact {
             .collect();
         let mut lambda = vec![0.0; m];
         if !active.is_empty() {
-            let ar = nalgebra::DMatrix::from_fn(active.len(), active.len(), |i, j| {
-                a[(active[i], active[j])]
-            });
+            let ar = nalgebra::DMatrix::from_fn(active.len(), active.len(), |i, j| a[(active[i], active[j])]);
             let br = nalgebra::DVector::from_fn(active.len(), |i, _| b[active[i]]);
             if let Some(x) = ar.lu().solve(&br) {
                 for (i, &ai) in active.iter().enumerate() {
@@ -389,8 +378,7 @@ impl SupportContact {
         }
         for (c, &k) in self.candidates.iter().enumerate() {
             let fn_n = self.outputs[k].normal_n;
-            let (force, sticking) =
-                friction::resolve_stick(&self.friction, fn_n, [lambda[2 * c], lambda[2 * c + 1]]);
+            let (force, sticking) = friction::resolve_stick(&self.friction, fn_n, [lambda[2 * c], lambda[2 * c + 1]]);
             self.outputs[k].friction_n = force;
             self.outputs[k].sticking = sticking;
             let rows = self.rows[k];
@@ -427,10 +415,7 @@ impl SupportContact {
             }
             SupportGeometry::Bars(bars) => {
                 let b = bars[s];
-                Some((
-                    [b.normal_angle_rad.cos(), b.normal_angle_rad.sin()],
-                    b.clearance_m,
-                ))
+                Some(([b.normal_angle_rad.cos(), b.normal_angle_rad.sin()], b.clearance_m))
             }
         }
     }
@@ -488,14 +473,7 @@ impl SupportContact {
             let lr = if side.outward < 0.0 { 0 } else { 1 };
             let _ = side_idx;
             let base = s * 4;
-            if let Some(e) = edge::edge_load(
-                &el,
-                c,
-                self.stiffness,
-                self.alpha,
-                side.xi_edge,
-                side.outward,
-            ) {
+            if let Some(e) = edge::edge_load(&el, c, self.stiffness, self.alpha, side.xi_edge, side.outward) {
                 let k = base + 2 + lr;
                 add_local(&e.nodal, o0, n, f);
                 self.outputs[k] = SlotOutput {
@@ -505,9 +483,7 @@ impl SupportContact {
                     ..SlotOutput::default()
                 };
                 self.rows[k] = kinematic_rows(&e.weights, o0, n, self.radius);
-            } else if let Some(sg) =
-                segment::segment_load(&el, c, kg, self.alpha, side.xi_lo, side.xi_hi)
-            {
+            } else if let Some(sg) = segment::segment_load(&el, c, kg, self.alpha, side.xi_lo, side.xi_hi) {
                 let k = base + lr;
                 add_local(&sg.nodal, o0, n, f);
                 self.outputs[k] = SlotOutput {

@@ -1,0 +1,92 @@
+//! Linear random response of the HWD05 cantilever under synthesised
+//! turbulence: time-domain integration against the modal random-vibration
+//! result, and the energy balance against the turbulence input power of
+//! HWD05 Eq. (30).
+
+use fretsim_core::canonical;
+use fretsim_core::case::{ContactModel, Spectrum};
+use fretsim_core::simulation::{self, NoObserver, RunOptions};
+use fretsim_core::tube::{dof_index, Dof};
+
+/// r.m.s. lift displacement at `node` from the modal frequency response:
+/// sigma^2 = int S_F(f) |sum_i phi_i(node) g_i / (w_i^2 - w^2 + 2 i z w_i w)|^2 df.
+fn modal_rms(prep: &simulation::Prepared, node: usize, s: &Spectrum, case: &fretsim_core::case::Case) -> f64 {
+    let nm = prep.basis.n_modes();
+    let phi: Vec<f64> = (0..nm)
+        .map(|i| prep.basis.shapes[(dof_index(node, Dof::Uy), i)])
+        .collect();
+    let df = 0.005;
+    let mut var = 0.0;
+    let mut f = df;
+    while f < prep.max_frequency_hz {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let (mut re, mut im) = (0.0, 0.0);
+        for i in 0..nm {
+            let wi = prep.basis.omega_rad_per_s[i];
+            let (a, b) = (wi * wi - w * w, 2.0 * prep.zeta[i] * wi * w);
+            let c = phi[i] * prep.g_lift[i] / (a * a + b * b);
+            re += c * a;
+            im -= c * b;
+        }
+        var += s.psd(f, &case.excitation.flow) * (re * re + im * im) * df;
+        f += df;
+    }
+    var.sqrt()
+}
+
+#[test]
+fn linear_rms_response_matches_modal_random_vibration() {
+    let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
+    let spectrum = canonical::smooth_spectrum();
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![], 6, 20.0, 7);
+    if let fretsim_core::case::ForcingSource::Turbulence { drag, .. } = &mut case.excitation.source {
+        *drag = None;
+    }
+    case.solver.transient_s = 2.0;
+    case.supports.push(canonical::support(
+        node,
+        canonical::flat_bar_pair(1.0),
+        ContactModel::Point,
+    ));
+    let prep = simulation::prepare(&case).unwrap();
+    let forcing = simulation::forcing_records(&case, &prep).unwrap();
+    let lin = simulation::linear_run(&case, &prep, &forcing);
+    let expected = modal_rms(&prep, node, &spectrum, &case);
+    let got = lin.rms_displacement_m[0][0];
+    let rel = (got - expected).abs() / expected;
+    eprintln!(
+        "rms lift at the support: {got:.4e} m, modal result {expected:.4e} m ({:.2} %)",
+        rel * 100.0
+    );
+    assert!(rel < 0.05, "time domain {got:e} vs modal {expected:e}");
+    assert!(lin.rms_displacement_m[0][1] == 0.0, "no drag forcing, no drag response");
+}
+
+#[test]
+fn energy_balance_and_turbulence_input_power() {
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![], 6, 20.0, 3);
+    case.solver.transient_s = 2.0;
+    let r = simulation::run(&case, RunOptions::default(), &mut NoObserver).unwrap();
+    let e = &r.energy;
+    let bal = (e.input_power_w - e.dissipated_power_w).abs() / e.input_power_w;
+    let tur = (e.input_power_w - r.forcing.w_tur_w).abs() / r.forcing.w_tur_w;
+    eprintln!(
+        "input {:.4e} W, dissipated {:.4e} W ({:.2} %), W_tur (Eq. 30, 1/4 convention) {:.4e} W ({:.2} %), residual {:.1e}",
+        e.input_power_w,
+        e.dissipated_power_w,
+        bal * 100.0,
+        r.forcing.w_tur_w,
+        tur * 100.0,
+        e.relative_residual
+    );
+    assert!(bal < 0.02, "input and dissipated power differ by {:.2} %", bal * 100.0);
+    assert!(tur < 0.05, "input power differs from W_tur by {:.2} %", tur * 100.0);
+    assert!(
+        e.relative_residual < 1e-9,
+        "energy bookkeeping residual {:e}",
+        e.relative_residual
+    );
+    // the linear support-inactive run is the same computation here
+    let l = &r.linear_support_inactive;
+    assert!((l.input_power_w - e.input_power_w).abs() <= 1e-12 * e.input_power_w);
+}

@@ -1,0 +1,324 @@
+//! Every shipped example case parses and validates, and the resolved case
+//! round-trips (TOML and JSON) to the identical `Case`.
+
+mod common;
+
+use std::path::Path;
+
+use fretsim_core::case::{ContactModel, ForcingSource, Friction, Spectrum, SupportGeometry};
+use fretsim_io::{load_case, parse_case, LoadedCase, ResolvedCase};
+
+fn example_files() -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(common::examples_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// Resolved TOML, parsed again from an unrelated directory, gives the same
+/// case; so does the JSON form.
+fn assert_round_trip(loaded: &LoadedCase) {
+    let elsewhere = common::temp_dir("round-trip");
+    let toml_text = loaded.resolved.to_toml();
+    let again = parse_case(&toml_text, &elsewhere, "resolved.toml")
+        .unwrap_or_else(|e| panic!("resolved case does not parse: {e}\n{toml_text}"));
+    assert_eq!(again.case, loaded.case, "TOML round trip\n{toml_text}");
+    assert_eq!(again.resolved, loaded.resolved, "resolving is idempotent");
+
+    let json = loaded.resolved.to_json_value();
+    let from_json: ResolvedCase = serde_json::from_value(json).unwrap();
+    assert_eq!(from_json, loaded.resolved);
+    let again = parse_case(&from_json.to_toml(), &elsewhere, "from-json.toml").unwrap();
+    assert_eq!(again.case, loaded.case, "JSON round trip");
+}
+
+#[test]
+fn every_example_parses_validates_and_round_trips() {
+    let files = example_files();
+    for name in [
+        "hwd05-cantilever.toml",
+        "hwd05-two-span.toml",
+        "bench-point.toml",
+        "cantilever-table-psd.toml",
+        "cantilever-history.toml",
+    ] {
+        assert!(
+            files.iter().any(|f| f.file_name().unwrap() == name),
+            "{name} not shipped"
+        );
+    }
+    for f in &files {
+        let loaded = load_case(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        assert!(loaded.warnings.is_empty(), "{}: {:?}", f.display(), loaded.warnings);
+        assert_eq!(loaded.source_path, *f);
+        assert_round_trip(&loaded);
+    }
+}
+
+#[test]
+fn hwd05_cantilever_matches_the_paper() {
+    let c = load_case(&common::examples_dir().join("hwd05-cantilever.toml"))
+        .unwrap()
+        .case;
+    assert_eq!(c.name, "HWD05 cantilever");
+    assert_eq!(c.tube.n_elements(), 30);
+    assert!((c.tube.length_m() - 0.617).abs() < 1e-15);
+    assert!((c.tube.section.second_moment_m4 - 1.0804e-9).abs() < 1e-13);
+    assert_eq!(c.tube.constraints[0].fixed, [true; 6]);
+    assert!(c.tube.constraints[1..].iter().all(|k| k.fixed == [false; 6]));
+    let s = &c.supports[0];
+    assert_eq!(s.node, 29);
+    assert!((c.tube.length_m() - c.tube.node_x_m[29] - 0.0206).abs() < 1e-4);
+    assert_eq!(s.model, ContactModel::Point);
+    assert_eq!(
+        s.friction,
+        Friction::VelocityLimited {
+            mu: 0.1,
+            v0_m_per_s: 1e-3
+        }
+    );
+    match &s.geometry {
+        SupportGeometry::Bars(b) => {
+            assert_eq!(b.len(), 2);
+            assert_eq!(b[0].normal_angle_rad, 0.0);
+            assert_eq!(b[1].normal_angle_rad, std::f64::consts::PI);
+        }
+        g => panic!("{g:?}"),
+    }
+    match &c.excitation.source {
+        ForcingSource::Turbulence {
+            lift,
+            drag,
+            static_drag_n_per_m,
+            max_frequency_hz,
+        } => {
+            let smooth = Spectrum::Smooth {
+                phi0: 1.5e-3,
+                reduced_cutoff: 0.1,
+                beta: 2.7,
+            };
+            assert_eq!(lift.as_ref(), Some(&smooth));
+            assert_eq!(drag.as_ref(), Some(&smooth));
+            // 0.5 rho U^2 D Cd
+            assert!((static_drag_n_per_m - 0.5 * 1.18 * 64.0 * 0.01588).abs() < 1e-12);
+            assert_eq!(*max_frequency_hz, None);
+        }
+        s => panic!("{s:?}"),
+    }
+    assert_eq!(c.excitation.span_m, (0.0, c.tube.node_x_m[30]));
+    assert_eq!(c.solver.duration_s, 5.0);
+    assert_eq!(c.solver.transient_s, 0.5);
+    assert_eq!(c.solver.dt_s, None);
+    assert_eq!(c.seed, 1);
+}
+
+#[test]
+fn tabulated_and_history_examples_read_their_csv() {
+    let dir = common::examples_dir();
+    let c = load_case(&dir.join("cantilever-table-psd.toml")).unwrap().case;
+    match &c.excitation.source {
+        ForcingSource::Turbulence {
+            lift:
+                Some(Spectrum::Tabulated {
+                    frequency_hz,
+                    psd_n2_per_m2_per_hz,
+                }),
+            ..
+        } => {
+            assert_eq!(frequency_hz.len(), 11);
+            assert_eq!(frequency_hz.len(), psd_n2_per_m2_per_hz.len());
+            assert_eq!(frequency_hz[0], 1.0);
+        }
+        s => panic!("{s:?}"),
+    }
+    let c = load_case(&dir.join("cantilever-history.toml")).unwrap().case;
+    match &c.excitation.source {
+        ForcingSource::History(h) => {
+            assert_eq!(h.time_s.len(), 401);
+            assert_eq!(h.time_s[400], 0.2);
+            assert_eq!(h.fy_n_per_m.len(), 401);
+            assert_eq!(h.fz_n_per_m.len(), 401);
+        }
+        s => panic!("{s:?}"),
+    }
+}
+
+/// A case using the less common alternatives, to round-trip them too.
+const ALTERNATIVES: &str = r#"
+[tube]
+node_x_m = [0.1, 0.2, 0.35, 0.5, 0.6]
+outer_diameter_m = 0.02
+area_m2 = 5.0e-5
+second_moment_m4 = 2.0e-9
+youngs_modulus_pa = 2.0e11
+mass_per_length_kg_per_m = 0.5
+[[tube.boundary]]
+x_m = 0.1
+dofs = ["ux", "uy", "uz", "rx"]
+[[tube.boundary]]
+node = 4
+condition = "pinned"
+
+[modes]
+total = 6
+axial = 1
+torsion = 1
+damping_ratios = [0.01, 0.02, 0.02, 0.03, 0.03, 0.03, 0.04, 0.05]
+
+[[supports]]
+x_m = 0.35
+geometry = "lattice"
+model = "finite_width"
+width_m = 0.02
+[[supports.bars]]
+normal_angle_deg = 30.0
+clearance_m = 1e-4
+[[supports.bars]]
+normal_angle_deg = 150.0
+clearance_m = 1e-4
+[[supports.bars]]
+normal_angle_deg = 270.0
+clearance_m = 2e-4
+[supports.friction]
+model = "force_balance"
+mu = 0.15
+
+[[supports]]
+node = 1
+geometry = "flat_bar_pair"
+clearance_m = 0.0
+normal_angle_deg = 45.0
+damping_alpha_s_per_m = 0.5
+[supports.friction]
+model = "spring_damper"
+mu_static = 0.3
+damping_n_s_per_m = 5
+
+[excitation]
+density_kg_per_m3 = 1000
+velocity_m_per_s = 2
+span_m = [0.2, 0.5]
+max_frequency_hz = 500
+static_drag_n_per_m = 3.5
+[excitation.lift]
+spectrum = "piecewise_power"
+beta2 = 3.0
+[excitation.drag]
+spectrum = "flat_band"
+f_min_hz = 10
+f_max_hz = 100
+psd_n2_per_m2_per_hz = 0.01
+
+[solver]
+duration_s = 2
+output_stride = 10
+"#;
+
+#[test]
+fn alternatives_validate_and_round_trip() {
+    let loaded = parse_case(ALTERNATIVES, Path::new("."), "dir/alternatives.toml").unwrap();
+    let c = &loaded.case;
+    assert_eq!(c.name, "alternatives");
+    assert_eq!(c.seed, 0);
+    assert_eq!(c.tube.section.torsion_constant_m4, 4.0e-9);
+    assert_eq!(c.tube.constraints[0].fixed, [true, true, true, true, false, false]);
+    assert_eq!(c.supports[0].name, "support0");
+    assert_eq!(c.supports[0].node, 2);
+    assert_eq!(
+        c.supports[0].model,
+        ContactModel::FiniteWidth {
+            width_m: 0.02,
+            gap_stiffness_n_per_m2: 2e8
+        }
+    );
+    assert_eq!(
+        c.supports[0].friction,
+        Friction::ForceBalance {
+            mu_static: 0.15,
+            mu_dynamic: 0.15,
+            v0_m_per_s: 1e-4
+        }
+    );
+    assert_eq!(
+        c.supports[1].friction,
+        Friction::SpringDamper {
+            mu_static: 0.3,
+            mu_dynamic: 0.1,
+            stiffness_n_per_m: 1e5,
+            damping_n_s_per_m: 5.0
+        }
+    );
+    assert_eq!(c.solver.transient_s, 0.2);
+    assert_eq!(c.excitation.span_m, (0.2, 0.5));
+    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    assert_round_trip(&loaded);
+}
+
+#[test]
+fn resolved_case_writes_out_the_defaults() {
+    let loaded = parse_case(common::BASE, Path::new("."), "base.toml").unwrap();
+    let text = loaded.resolved.to_toml();
+    for key in [
+        "poisson_ratio = 0.3",
+        "torsional_inertia_kg_m = ",
+        "axial = 0",
+        "diameter_m = 0.01588",
+        "span_m = [",
+        "reduced_cutoff = 0.1",
+        "beta = 2.7",
+        "gap_stiffness",
+        "v0_m_per_s = 0.001",
+        "stiffness_n_per_m = 100000.0",
+        "output_stride = 0",
+    ] {
+        if key == "gap_stiffness" {
+            assert!(!text.contains(key), "point supports get no gap stiffness\n{text}");
+        } else {
+            assert!(text.contains(key), "{key} missing from\n{text}");
+        }
+    }
+    assert_round_trip(&loaded);
+}
+
+#[test]
+fn warnings_for_suspicious_cases() {
+    let free = common::BASE.replace("condition = \"clamped\"", "condition = \"free\"");
+    let w = parse_case(&free, Path::new("."), "x").unwrap().warnings;
+    assert!(w.iter().any(|w| w.contains("free-free")), "{w:?}");
+    let unforced = common::BASE
+        .replace("drag_coefficient = 1.0", "")
+        .replace("[excitation.lift]\nspectrum = \"smooth\"\nphi0 = 1.5e-3", "")
+        .replace("[excitation.drag]\nspectrum = \"smooth\"", "");
+    let w = parse_case(&unforced, Path::new("."), "x").unwrap().warnings;
+    assert!(w.iter().any(|w| w.contains("no forcing")), "{w:?}");
+    let end = common::BASE.replace(
+        "node = 29\ngeometry = \"flat_bar_pair\"\nclearance_m = 1.0e-4\nmodel = \"point\"",
+        "node = 30\ngeometry = \"flat_bar_pair\"\nclearance_m = 1.0e-4\nmodel = \"finite_width\"\nwidth_m = 0.03",
+    );
+    let w = parse_case(&end, Path::new("."), "x").unwrap().warnings;
+    assert!(w.iter().any(|w| w.contains("end node 30")), "{w:?}");
+}
+
+#[test]
+fn documented_examples_are_valid() {
+    let doc =
+        std::fs::read_to_string(std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/case-format.md"))
+            .unwrap();
+    let blocks: Vec<&str> = doc
+        .split("```toml\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap())
+        .collect();
+    assert_eq!(blocks.len(), 2, "the complete example and the lattice snippet");
+    let full = parse_case(blocks[0], Path::new("."), "doc.toml").unwrap();
+    assert!(full.warnings.is_empty(), "{:?}", full.warnings);
+    assert_round_trip(&full);
+    let with_lattice = format!("{}\n{}", blocks[0], blocks[1]);
+    let loaded = parse_case(&with_lattice, Path::new("."), "doc.toml").unwrap();
+    assert_eq!(loaded.case.supports.len(), 2);
+    assert_eq!(loaded.case.supports[1].node, 15);
+    assert_round_trip(&loaded);
+}

@@ -253,11 +253,24 @@ pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, S
                 match s {
                     None => Ok((vec![0.0; n], 0.0)),
                     Some(sp) => {
-                        let r = excitation::synthesise(sp, &flow, n, dt, fmax, case.seed, stream)?;
+                        // synthesise a record of a fast FFT length (2^a 3^b 5^c 7^d)
+                        // and keep the first n samples; Parseval is checked on the
+                        // whole synthesised record
+                        let r = excitation::synthesise(
+                            sp,
+                            &flow,
+                            excitation::fast_fft_length(n),
+                            dt,
+                            fmax,
+                            case.seed,
+                            stream,
+                        )?;
                         if r.target_variance > 0.0 {
                             perr = perr.max((r.record_variance - r.target_variance).abs() / r.target_variance);
                         }
-                        Ok((r.samples, r.target_variance))
+                        let mut samples = r.samples;
+                        samples.truncate(n);
+                        Ok((samples, r.target_variance))
                     }
                 }
             };

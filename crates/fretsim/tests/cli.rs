@@ -1,0 +1,318 @@
+//! The `fretsim` command end to end: exit codes, messages, outputs,
+//! reproducibility.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_fretsim")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fretsim-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn base_case() -> String {
+    std::fs::read_to_string(root().join("examples/hwd05-cantilever.toml")).unwrap()
+}
+
+/// Replace the first line starting with `key` (after trimming) by `with`.
+fn set_line(text: &str, key: &str, with: &str) -> String {
+    let mut done = false;
+    text.lines()
+        .map(|l| {
+            if !done && l.trim_start().starts_with(key) {
+                done = true;
+                with.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+#[test]
+fn malformed_cases_exit_with_code_2_and_name_the_field() {
+    let dir = scratch("bad");
+    std::fs::write(
+        dir.join("nan.csv"),
+        "frequency_hz,psd_n2_per_m2_per_hz\n1,1e-6\n10,nan\n100,1e-9\n",
+    )
+    .unwrap();
+    let b = base_case();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "negative clearance",
+            set_line(&b, "clearance_m", "clearance_m = -1e-4"),
+            "supports[0].clearance_m",
+        ),
+        (
+            "support off the tube",
+            set_line(&b, "node = 29", "node = 31"),
+            "supports[0].node",
+        ),
+        (
+            "unknown field",
+            set_line(&b, "clearance_m", "clearence_m = 1e-4"),
+            "clearence_m",
+        ),
+        (
+            "wrong type",
+            set_line(&b, "clearance_m", "clearance_m = \"small\""),
+            "clearance_m",
+        ),
+        (
+            "zero modes",
+            set_line(&b, "per_plane", "per_plane = 0"),
+            "modes.per_plane",
+        ),
+        (
+            "dt zero",
+            b.replace("transient_s = 0.5", "transient_s = 0.5\ndt_s = 0.0"),
+            "solver.dt_s",
+        ),
+        (
+            "dt negative",
+            b.replace("transient_s = 0.5", "transient_s = 0.5\ndt_s = -1e-6"),
+            "solver.dt_s",
+        ),
+        (
+            "dt nan",
+            b.replace("transient_s = 0.5", "transient_s = 0.5\ndt_s = nan"),
+            "solver.dt_s",
+        ),
+        (
+            "duration zero",
+            set_line(&b, "duration_s", "duration_s = 0.0"),
+            "solver.duration_s",
+        ),
+        (
+            "transient too long",
+            set_line(&b, "transient_s", "transient_s = 6.0"),
+            "solver.transient_s",
+        ),
+        (
+            "missing forcing file",
+            set_line(
+                &b,
+                "spectrum = \"smooth\"",
+                "spectrum = \"table\"\nfile = \"no-such.csv\"",
+            ),
+            "no-such.csv",
+        ),
+        (
+            "NaN in a CSV",
+            set_line(&b, "spectrum = \"smooth\"", "spectrum = \"table\"\nfile = \"nan.csv\""),
+            "nan.csv",
+        ),
+        (
+            "negative mu",
+            set_line(&b, "mu = 0.1", "mu = -0.1"),
+            "supports[0].friction.mu",
+        ),
+        (
+            "negative stiffness",
+            set_line(&b, "contact_stiffness_n_per_m", "contact_stiffness_n_per_m = -1.0"),
+            "contact_stiffness_n_per_m",
+        ),
+        ("wall too thick", set_line(&b, "wall_m", "wall_m = 0.01"), "tube.wall_m"),
+        (
+            "zero modulus",
+            set_line(&b, "youngs_modulus_pa", "youngs_modulus_pa = 0.0"),
+            "tube.youngs_modulus_pa",
+        ),
+        (
+            "zero elements",
+            set_line(&b, "elements", "elements = 0"),
+            "tube.elements",
+        ),
+        (
+            "unknown geometry",
+            set_line(&b, "geometry", "geometry = \"round_hole\""),
+            "supports[0].geometry",
+        ),
+        (
+            "unknown friction model",
+            set_line(&b, "model = \"velocity_limited\"", "model = \"sticky\""),
+            "model",
+        ),
+        (
+            "width with point model",
+            set_line(&b, "model = \"point\"", "model = \"point\"\nwidth_m = 0.015"),
+            "supports[0].width_m",
+        ),
+        (
+            "finite width without width",
+            set_line(&b, "model = \"point\"", "model = \"finite_width\""),
+            "supports[0].width_m",
+        ),
+        (
+            "tolerance too large",
+            b.replace("transient_s = 0.5", "transient_s = 0.5\ntolerance = 2.0"),
+            "solver.tolerance",
+        ),
+        (
+            "no iterations",
+            b.replace("transient_s = 0.5", "transient_s = 0.5\nmax_iterations = 0"),
+            "solver.max_iterations",
+        ),
+        (
+            "negative damping",
+            set_line(&b, "damping_ratio", "damping_ratio = -0.01"),
+            "modes.damping_ratio",
+        ),
+        (
+            "span off the tube",
+            b.replace("velocity_m_per_s = 8.0", "velocity_m_per_s = 8.0\nspan_m = [0.0, 0.7]"),
+            "excitation.span_m",
+        ),
+        (
+            "negative density",
+            set_line(&b, "density_kg_per_m3", "density_kg_per_m3 = -1.0"),
+            "excitation.density_kg_per_m3",
+        ),
+    ];
+    assert!(cases.len() >= 20);
+    for (what, text, needle) in &cases {
+        let p = dir.join("case.toml");
+        std::fs::write(&p, text).unwrap();
+        for cmd in ["check", "run"] {
+            let mut c = Command::new(exe());
+            c.arg(cmd).arg(&p);
+            if cmd == "run" {
+                c.arg("--out").arg(dir.join("out")).arg("--quiet");
+            }
+            let o = c.output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(
+                o.status.code(),
+                Some(2),
+                "{what} ({cmd}): exit code {:?}, stderr {err}",
+                o.status.code()
+            );
+            assert!(
+                err.contains(needle),
+                "{what} ({cmd}): message does not name {needle}: {err}"
+            );
+            assert!(!err.contains("panicked"), "{what} ({cmd}): panic: {err}");
+        }
+        assert!(!dir.join("out/summary.json").exists(), "{what}: an output was written");
+    }
+}
+
+#[test]
+fn missing_case_file_is_a_clear_error() {
+    let o = Command::new(exe())
+        .args(["check", "/no/such/case.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such/case.toml"));
+}
+
+#[test]
+fn modes_json_lists_planes_and_frequencies() {
+    let o = Command::new(exe())
+        .args(["modes", "--json"])
+        .arg(root().join("examples/hwd05-cantilever.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 24);
+    assert_eq!(modes[0]["n"], 1);
+    assert_eq!(modes[0]["plane"], "y");
+    assert_eq!(modes[1]["plane"], "z");
+    let f1 = modes[0]["frequency_hz"].as_f64().unwrap();
+    assert!((f1 - 27.8).abs() < 0.05, "first frequency {f1}");
+    let o = Command::new(exe())
+        .args(["modes", "--json", "--supports", "pinned"])
+        .arg(root().join("examples/hwd05-cantilever.toml"))
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let f1 = v["modes"][0]["frequency_hz"].as_f64().unwrap();
+    assert!((f1 - 130.5).abs() < 0.5, "pinned first frequency {f1}");
+}
+
+/// A short version of the shipped cantilever case.
+fn short_case(dir: &Path) -> PathBuf {
+    let text = set_line(&base_case(), "duration_s", "duration_s = 0.4");
+    let text = set_line(&text, "transient_s", "transient_s = 0.1\noutput_stride = 100");
+    let p = dir.join("short.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run_summary(case: &Path, out: &Path, threads: usize) -> serde_json::Value {
+    let o = Command::new(exe())
+        .arg("run")
+        .arg(case)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--threads", &threads.to_string()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
+    let dir = scratch("repro");
+    let case = short_case(&dir);
+    let mut a = run_summary(&case, &dir.join("a"), 1);
+    let mut b = run_summary(&case, &dir.join("b"), 1);
+    let mut c = run_summary(&case, &dir.join("c"), 2);
+    for v in [&mut a, &mut b, &mut c] {
+        v["solver"]["wall_s"] = serde_json::Value::Null;
+    }
+    assert_eq!(a, b, "two runs differ");
+    assert_eq!(a, c, "1 and 2 threads differ");
+    for key in ["fretsim_version", "seed", "case", "solver", "energy", "supports"] {
+        assert!(a.get(key).is_some(), "summary.json lacks {key}");
+    }
+    let s = &a["supports"][0];
+    for key in [
+        "name",
+        "x_m",
+        "d_rsi_m",
+        "clearance_over_d_rsi",
+        "rms_impact_force_N",
+        "rms_impact_force_in_contact_N",
+        "mean_impact_force_N",
+        "max_impact_force_N",
+        "contact_ratio",
+        "impacts_per_s",
+        "mean_contact_duration_s",
+        "normal_work_rate_W",
+        "rms_displacement_m",
+        "psd_peak_hz",
+        "by_type",
+    ] {
+        assert!(s.get(key).is_some(), "support lacks {key}");
+    }
+    assert!(s["by_type"]["point"]["rms_impact_force_N"].is_number());
+    let ts = std::fs::read_to_string(dir.join("a/timeseries.csv")).unwrap();
+    assert!(ts.starts_with("time_s,tip_y_m,tip_z_m,tip_fn_point_N"));
+    assert!(dir.join("a/psd.csv").exists());
+    assert!(!dir.join("a/summary.json.tmp").exists());
+    // a different seed gives a different record
+    let text = std::fs::read_to_string(&case).unwrap().replace("seed = 1", "seed = 2");
+    std::fs::write(&case, text).unwrap();
+    let d = run_summary(&case, &dir.join("d"), 1);
+    assert_ne!(
+        a["supports"][0]["rms_displacement_m"],
+        d["supports"][0]["rms_displacement_m"]
+    );
+}

@@ -7,9 +7,14 @@
 //! forces on the contact DOFs and `phi_c` the mode shapes at those DOFs.
 //!
 //! Newmark with beta = 1/4, gamma = 1/2 (unconditionally stable, no
-//! numerical damping). Per mode, `q_{n+1} = (p_{n+1} + h_n) / k_hat`, with
-//! `k_hat = omega^2 + 2 zeta omega (2/dt) + 4/dt^2` and `h_n` from the state at
-//! `t_n`. Since this is linear in the contact force, the contact DOFs at the
+//! numerical damping) is the trapezoidal rule on the first-order form
+//! `y' = F y + g p`, `y = (q, q')`: per mode
+//! `y_{n+1} = T y_n + h (p_n + p_{n+1})` with `T = (I - dt/2 F)^-1 (I + dt/2 F)`
+//! and `h = (I - dt/2 F)^-1 g dt/2`; its first entry is
+//! `h_1 = 1 / k_hat`, `k_hat = omega^2 + 2 zeta omega (2/dt) + 4/dt^2`, and
+//! `h_2 = (2/dt) h_1`. The loops over modes are plain element-wise updates
+//! that the compiler vectorises. Since the step is linear in the contact
+//! force, the contact DOFs at the
 //! end of the step are `u_c = u_c* + G f_c` with `u_c*` the contact-free
 //! prediction and `G = phi_c diag(1/k_hat) phi_c^T` the step flexibility; and
 //! `v_c = (2/dt)(u_c - u_c,n) - v_c,n` exactly. The pseudo-force loop
@@ -53,8 +58,6 @@ pub struct State {
     pub q: Vec<f64>,
     /// Modal velocities.
     pub qd: Vec<f64>,
-    /// Modal accelerations.
-    pub qdd: Vec<f64>,
     /// Contact DOF displacements.
     pub u_c: Vec<f64>,
     /// Contact DOF velocities.
@@ -63,6 +66,8 @@ pub struct State {
     pub f_c: Vec<f64>,
     /// Modal external force at this time.
     pub p_ext: Vec<f64>,
+    /// Modal contact force at this time (`phi_c^T f_c`).
+    pub p_contact: Vec<f64>,
 }
 
 /// Counters of the pseudo-force iteration.
@@ -101,12 +106,43 @@ pub struct EnergyTerms {
     pub contact_work_j: f64,
 }
 
+/// Sum of element-wise products with four partial sums (vectorisable).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        let i = 4 * c;
+        acc[0] += a[i] * b[i];
+        acc[1] += a[i + 1] * b[i + 1];
+        acc[2] += a[i + 2] * b[i + 2];
+        acc[3] += a[i + 3] * b[i + 3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for i in 4 * chunks..n {
+        s += a[i] * b[i];
+    }
+    s
+}
+
 /// The modal Newmark pseudo-force integrator.
 pub struct Integrator {
     sys: ModalSystem,
     dt: f64,
-    k_hat_inv: Vec<f64>,
+    // per-mode trapezoidal transition y_{n+1} = T y_n + h s
+    t11: Vec<f64>,
+    t12: Vec<f64>,
+    t21: Vec<f64>,
+    t22: Vec<f64>,
+    h1: Vec<f64>,
+    h2: Vec<f64>,
+    damping: Vec<f64>,
     flex: Vec<f64>,
+    /// Contact DOFs that some retained mode moves (the others stay 0).
+    active: Vec<usize>,
+    inactive: Vec<usize>,
     tol: f64,
     max_iter: u32,
     /// Iteration counters.
@@ -115,13 +151,16 @@ pub struct Integrator {
     pub energy: EnergyTerms,
     // scratch
     q_star: Vec<f64>,
+    qd_star: Vec<f64>,
     u_star: Vec<f64>,
     v_star: Vec<f64>,
     u_try: Vec<f64>,
     v_try: Vec<f64>,
     f_old: Vec<f64>,
     f_new: Vec<f64>,
-    p_new: Vec<f64>,
+    dq: Vec<f64>,
+    f_avg: Vec<f64>,
+    d_avg: Vec<f64>,
     offsets: Vec<usize>,
 }
 
@@ -131,17 +170,39 @@ impl Integrator {
     pub fn new(sys: ModalSystem, dt: f64, tol: f64, max_iter: u32, supports: &mut [SupportContact]) -> Integrator {
         let nm = sys.n_modes();
         let nc = sys.n_contact_dofs;
-        let k_hat_inv: Vec<f64> = (0..nm)
-            .map(|i| {
-                let w = sys.omega[i];
-                1.0 / (w * w + 2.0 * sys.zeta[i] * w * 2.0 / dt + 4.0 / (dt * dt))
-            })
+        let (mut t11, mut t12, mut t21, mut t22, mut h1, mut h2) = (
+            vec![0.0; nm],
+            vec![0.0; nm],
+            vec![0.0; nm],
+            vec![0.0; nm],
+            vec![0.0; nm],
+            vec![0.0; nm],
+        );
+        let damping: Vec<f64> = (0..nm).map(|i| 2.0 * sys.zeta[i] * sys.omega[i]).collect();
+        for i in 0..nm {
+            let w2 = sys.omega[i] * sys.omega[i];
+            let c = damping[i];
+            let hd = 0.5 * dt;
+            // M = I - dt/2 F = [[1, -hd], [hd w2, 1 + hd c]], P = I + dt/2 F
+            let det = (1.0 + hd * c) + hd * hd * w2;
+            let (m11, m12, m21, m22) = ((1.0 + hd * c) / det, hd / det, -hd * w2 / det, 1.0 / det);
+            let (p11, p12, p21, p22) = (1.0, hd, -hd * w2, 1.0 - hd * c);
+            t11[i] = m11 * p11 + m12 * p21;
+            t12[i] = m11 * p12 + m12 * p22;
+            t21[i] = m21 * p11 + m22 * p21;
+            t22[i] = m21 * p12 + m22 * p22;
+            h1[i] = m12 * hd;
+            h2[i] = m22 * hd;
+        }
+        let active: Vec<usize> = (0..nc)
+            .filter(|&c| sys.contact_shapes[c * nm..(c + 1) * nm].iter().any(|&x| x != 0.0))
             .collect();
+        let inactive: Vec<usize> = (0..nc).filter(|c| !active.contains(c)).collect();
         let mut flex = vec![0.0; nc * nc];
-        for a in 0..nc {
-            for b in 0..nc {
+        for &a in &active {
+            for &b in &active {
                 flex[a * nc + b] = (0..nm)
-                    .map(|i| sys.contact_shapes[a * nm + i] * k_hat_inv[i] * sys.contact_shapes[b * nm + i])
+                    .map(|i| sys.contact_shapes[a * nm + i] * h1[i] * sys.contact_shapes[b * nm + i])
                     .sum();
             }
         }
@@ -163,20 +224,31 @@ impl Integrator {
         assert_eq!(o, nc, "contact DOF count must match the supports");
         Integrator {
             dt,
-            k_hat_inv,
+            t11,
+            t12,
+            t21,
+            t22,
+            h1,
+            h2,
+            damping,
             flex,
+            active,
+            inactive,
             tol,
             max_iter: max_iter.max(1),
             stats: IterationStats::default(),
             energy: EnergyTerms::default(),
             q_star: vec![0.0; nm],
+            qd_star: vec![0.0; nm],
             u_star: vec![0.0; nc],
             v_star: vec![0.0; nc],
             u_try: vec![0.0; nc],
             v_try: vec![0.0; nc],
             f_old: vec![0.0; nc],
             f_new: vec![0.0; nc],
-            p_new: vec![0.0; nm],
+            dq: vec![0.0; nm],
+            f_avg: vec![0.0; nm],
+            d_avg: vec![0.0; nm],
             offsets,
             sys,
         }
@@ -198,8 +270,7 @@ impl Integrator {
     }
 
     /// Initial state: modal displacements `q0`, velocities `qd0`, external
-    /// force `p0`; contact forces are evaluated and the accelerations set
-    /// from the equations of motion.
+    /// modal force `p0`; contact forces are evaluated at this state.
     pub fn initial_state(
         &mut self,
         q0: Vec<f64>,
@@ -215,13 +286,16 @@ impl Integrator {
             u_c: vec![0.0; nc],
             v_c: vec![0.0; nc],
             f_c: vec![0.0; nc],
-            qdd: vec![0.0; nm],
             q: q0,
             qd: qd0,
             p_ext: p0,
+            p_contact: vec![0.0; nm],
         };
-        self.contact_dofs(&st.q, &mut st.u_c);
-        self.contact_dofs(&st.qd, &mut st.v_c);
+        for c in 0..nc {
+            let row = &self.sys.contact_shapes[c * nm..(c + 1) * nm];
+            st.u_c[c] = dot(row, &st.q);
+            st.v_c[c] = dot(row, &st.qd);
+        }
         let zero = vec![0.0; nc];
         for (k, s) in supports.iter_mut().enumerate() {
             let (a, b) = (self.offsets[k], self.offsets[k + 1]);
@@ -234,29 +308,8 @@ impl Integrator {
             );
             s.commit();
         }
-        for i in 0..nm {
-            let w = self.sys.omega[i];
-            let pc = self.project(i, &st.f_c);
-            st.qdd[i] = st.p_ext[i] + pc - 2.0 * self.sys.zeta[i] * w * st.qd[i] - w * w * st.q[i];
-        }
+        project(&self.sys, &self.active, &st.f_c, &mut st.p_contact);
         st
-    }
-
-    fn contact_dofs(&self, q: &[f64], out: &mut [f64]) {
-        let nm = self.sys.n_modes();
-        for (c, o) in out.iter_mut().enumerate() {
-            let row = &self.sys.contact_shapes[c * nm..(c + 1) * nm];
-            *o = row.iter().zip(q).map(|(a, b)| a * b).sum();
-        }
-    }
-
-    #[inline]
-    fn project(&self, mode: usize, f: &[f64]) -> f64 {
-        let nm = self.sys.n_modes();
-        f.iter()
-            .enumerate()
-            .map(|(c, fc)| self.sys.contact_shapes[c * nm + mode] * fc)
-            .sum()
     }
 
     /// Advance one step. `p_next` is the modal external force at
@@ -264,39 +317,39 @@ impl Integrator {
     pub fn step(&mut self, st: &mut State, p_next: &[f64], supports: &mut [SupportContact]) -> u32 {
         let nm = self.sys.n_modes();
         let nc = self.sys.n_contact_dofs;
-        let dt = self.dt;
-        let a0 = 4.0 / (dt * dt);
-        let a1 = 4.0 / dt;
-        let two_dt = 2.0 / dt;
-        // contact-free prediction
-        for i in 0..nm {
-            let c = 2.0 * self.sys.zeta[i] * self.sys.omega[i];
-            let h = a0 * st.q[i] + a1 * st.qd[i] + st.qdd[i] + c * (two_dt * st.q[i] + st.qd[i]);
-            self.q_star[i] = (p_next[i] + h) * self.k_hat_inv[i];
-        }
+        let two_dt = 2.0 / self.dt;
+        // contact-free prediction: y* = T y_n + h (p_n + p_ext,n+1)
+        predict(
+            &self.t11,
+            &self.t12,
+            &self.t21,
+            &self.t22,
+            &self.h1,
+            &self.h2,
+            &st.q,
+            &st.qd,
+            &st.p_ext,
+            &st.p_contact,
+            p_next,
+            &mut self.q_star,
+            &mut self.qd_star,
+        );
         let mut iters = 0u32;
-        if nc > 0 {
-            {
-                let (q_star, u_star) = (&self.q_star, &mut self.u_star);
-                for (c, o) in u_star.iter_mut().enumerate() {
-                    let row = &self.sys.contact_shapes[c * nm..(c + 1) * nm];
-                    *o = row.iter().zip(q_star).map(|(a, b)| a * b).sum();
-                }
-            }
-            // contact-free velocity prediction, formed once per step: the
-            // difference u* - u_n cancels digits when the displacement is
-            // large, and doing it inside the loop would make the iterates
-            // (and force-balance sticking forces) noisy
-            for a in 0..nc {
+        if !self.active.is_empty() {
+            for &a in &self.active {
+                let row = &self.sys.contact_shapes[a * nm..(a + 1) * nm];
+                self.u_star[a] = dot(row, &self.q_star);
+                // formed once per step from the Newmark relation; the
+                // difference u* - u_n is taken outside the loop so that the
+                // iterates (and force-balance sticking forces) stay exact
                 self.v_star[a] = two_dt * (self.u_star[a] - st.u_c[a]) - st.v_c[a];
             }
             self.f_old.copy_from_slice(&st.f_c);
             loop {
                 iters += 1;
-                // trial contact DOF state with the previous iterate's force
-                for a in 0..nc {
+                for &a in &self.active {
                     let g = &self.flex[a * nc..(a + 1) * nc];
-                    let gf: f64 = g.iter().zip(&self.f_old).map(|(x, y)| x * y).sum();
+                    let gf: f64 = self.active.iter().map(|&b| g[b] * self.f_old[b]).sum();
                     self.u_try[a] = self.u_star[a] + gf;
                     self.v_try[a] = self.v_star[a] + two_dt * gf;
                 }
@@ -312,7 +365,7 @@ impl Integrator {
                 }
                 let mut dn = 0.0;
                 let mut fnrm = 0.0;
-                for a in 0..nc {
+                for &a in &self.active {
                     let d = self.f_new[a] - self.f_old[a];
                     dn += d * d;
                     fnrm += self.f_new[a] * self.f_new[a];
@@ -327,49 +380,52 @@ impl Integrator {
                     break;
                 }
             }
+            // forces on DOFs no mode moves do no work and are dropped
+            for &c in &self.inactive {
+                self.f_old[c] = 0.0;
+            }
             // f_old holds the last evaluated force; the contact DOFs
             // consistent with it:
-            for a in 0..nc {
+            let mut work = 0.0;
+            for &a in &self.active {
                 let g = &self.flex[a * nc..(a + 1) * nc];
-                let gf: f64 = g.iter().zip(&self.f_old).map(|(x, y)| x * y).sum();
+                let gf: f64 = self.active.iter().map(|&b| g[b] * self.f_old[b]).sum();
                 let u_new = self.u_star[a] + gf;
-                let v_new = self.v_star[a] + two_dt * gf;
                 // contact work, trapezoidal: the exact discrete work of
                 // average-acceleration Newmark
-                self.energy.contact_work_j += (u_new - st.u_c[a]) * 0.5 * (self.f_old[a] + st.f_c[a]);
+                work += (u_new - st.u_c[a]) * 0.5 * (self.f_old[a] + st.f_c[a]);
                 st.u_c[a] = u_new;
-                st.v_c[a] = v_new;
+                st.v_c[a] = self.v_star[a] + two_dt * gf;
             }
+            self.energy.contact_work_j += work;
             for s in supports.iter_mut() {
                 s.commit();
             }
             st.f_c.copy_from_slice(&self.f_old);
         }
-        // modal update: projected contact force, contiguous over modes
-        self.p_new.iter_mut().for_each(|x| *x = 0.0);
-        for (c, fc) in st.f_c.iter().enumerate() {
-            if *fc != 0.0 {
-                let row = &self.sys.contact_shapes[c * nm..(c + 1) * nm];
-                for (p, phi) in self.p_new.iter_mut().zip(row) {
-                    *p += phi * fc;
-                }
-            }
-        }
-        for i in 0..nm {
-            let q_new = self.q_star[i] + self.p_new[i] * self.k_hat_inv[i];
-            let dq = q_new - st.q[i];
-            let qd_new = two_dt * dq - st.qd[i];
-            let qdd_new = a0 * dq - a1 * st.qd[i] - st.qdd[i];
-            let c = 2.0 * self.sys.zeta[i] * self.sys.omega[i];
-            self.energy.input_j += dq * 0.5 * (p_next[i] + st.p_ext[i]);
-            self.energy.modal_damping_j += dq * c * 0.5 * (qd_new + st.qd[i]);
-            st.q[i] = q_new;
-            st.qd[i] = qd_new;
-            st.qdd[i] = qdd_new;
-        }
-        st.p_ext.copy_from_slice(p_next);
+        project(&self.sys, &self.active, &st.f_c, &mut st.p_contact);
+        // modal update; then the energy terms as vectorisable reductions
+        update(
+            &self.q_star,
+            &self.qd_star,
+            &self.h1,
+            &self.h2,
+            &self.damping,
+            &st.p_contact,
+            p_next,
+            &mut st.q,
+            &mut st.qd,
+            &mut st.p_ext,
+            &mut self.dq,
+            &mut self.f_avg,
+            &mut self.d_avg,
+        );
+        let input = dot(&self.dq, &self.f_avg);
+        let damp = dot(&self.dq, &self.d_avg);
+        self.energy.input_j += input;
+        self.energy.modal_damping_j += damp;
         st.step += 1;
-        st.time_s = st.step as f64 * dt;
+        st.time_s = st.step as f64 * self.dt;
         self.stats.steps += 1;
         self.stats.total_iterations += iters as u64;
         self.stats.max_iterations = self.stats.max_iterations.max(iters);
@@ -381,5 +437,84 @@ impl Integrator {
         (0..self.sys.n_modes())
             .map(|i| 0.5 * st.qd[i] * st.qd[i] + 0.5 * (self.sys.omega[i] * st.q[i]).powi(2))
             .sum()
+    }
+}
+
+/// Modal contact force `phi_c^T f` over the active contact DOFs.
+fn project(sys: &ModalSystem, active: &[usize], f: &[f64], out: &mut [f64]) {
+    let nm = sys.n_modes();
+    out.iter_mut().for_each(|x| *x = 0.0);
+    for &c in active {
+        let fc = f[c];
+        if fc != 0.0 {
+            let row = &sys.contact_shapes[c * nm..(c + 1) * nm];
+            for (p, phi) in out.iter_mut().zip(row) {
+                *p += phi * fc;
+            }
+        }
+    }
+}
+
+/// `y* = T y + h (p_n + p_contact,n + p_ext,n+1)` per mode. The kernels are
+/// free functions taking each array as its own slice parameter, so that the
+/// compiler knows they do not alias and vectorises the loops.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn predict(
+    t11: &[f64],
+    t12: &[f64],
+    t21: &[f64],
+    t22: &[f64],
+    h1: &[f64],
+    h2: &[f64],
+    q: &[f64],
+    qd: &[f64],
+    pe: &[f64],
+    pc: &[f64],
+    pn: &[f64],
+    qs: &mut [f64],
+    qds: &mut [f64],
+) {
+    let n = qs.len();
+    let (t11, t12, t21, t22, h1, h2) = (&t11[..n], &t12[..n], &t21[..n], &t22[..n], &h1[..n], &h2[..n]);
+    let (q, qd, pe, pc, pn, qds) = (&q[..n], &qd[..n], &pe[..n], &pc[..n], &pn[..n], &mut qds[..n]);
+    for i in 0..n {
+        let s = pe[i] + pc[i] + pn[i];
+        qs[i] = t11[i] * q[i] + t12[i] * qd[i] + h1[i] * s;
+        qds[i] = t21[i] * q[i] + t22[i] * qd[i] + h2[i] * s;
+    }
+}
+
+/// `q = q* + h1 pc`, `qd = qd* + h2 pc`, with the increments and averages
+/// the energy terms need.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn update(
+    qs: &[f64],
+    qds: &[f64],
+    h1: &[f64],
+    h2: &[f64],
+    c: &[f64],
+    pc: &[f64],
+    pn: &[f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    pe: &mut [f64],
+    dq: &mut [f64],
+    fa: &mut [f64],
+    fd: &mut [f64],
+) {
+    let n = q.len();
+    let (qs, qds, h1, h2, c, pc, pn) = (&qs[..n], &qds[..n], &h1[..n], &h2[..n], &c[..n], &pc[..n], &pn[..n]);
+    let (qd, pe, dq, fa, fd) = (&mut qd[..n], &mut pe[..n], &mut dq[..n], &mut fa[..n], &mut fd[..n]);
+    for i in 0..n {
+        let q_new = qs[i] + h1[i] * pc[i];
+        let qd_new = qds[i] + h2[i] * pc[i];
+        dq[i] = q_new - q[i];
+        fa[i] = 0.5 * (pn[i] + pe[i]);
+        fd[i] = 0.5 * c[i] * (qd_new + qd[i]);
+        q[i] = q_new;
+        qd[i] = qd_new;
+        pe[i] = pn[i];
     }
 }

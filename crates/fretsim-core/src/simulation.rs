@@ -116,6 +116,9 @@ pub struct Prepared {
     pub joint_acceptances: Vec<f64>,
     /// Highest synthesised frequency (Hz), for turbulence forcing.
     pub max_frequency_hz: f64,
+    /// Mean lift and drag force per unit length (N/m): the static part of the
+    /// forcing, from which the runs start in static equilibrium.
+    pub mean_force_n_per_m: [f64; 2],
     /// Warnings for the user.
     pub warnings: Vec<String>,
 }
@@ -214,8 +217,28 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         g_drag,
         joint_acceptances,
         max_frequency_hz,
+        mean_force_n_per_m: mean_force(case),
         warnings,
     })
+}
+
+/// Static (mean) lift and drag per unit length of the forcing (N/m).
+fn mean_force(case: &Case) -> [f64; 2] {
+    match &case.excitation.source {
+        ForcingSource::Turbulence {
+            static_drag_n_per_m, ..
+        } => [0.0, *static_drag_n_per_m],
+        ForcingSource::History(h) => {
+            let mean = |v: &[f64]| {
+                if v.is_empty() {
+                    0.0
+                } else {
+                    v.iter().sum::<f64>() / v.len() as f64
+                }
+            };
+            [mean(&h.fy_n_per_m), mean(&h.fz_n_per_m)]
+        }
+    }
 }
 
 /// Forcing records per unit length at every step (N/m), and facts about them.
@@ -334,8 +357,12 @@ pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, S
 /// Result of the linear support-inactive run.
 #[derive(Debug, Clone, Serialize)]
 pub struct LinearRun {
-    /// r.m.s. displacement `[y, z, resultant]` at each support node (m).
+    /// r.m.s. of the fluctuating displacement (mean removed) `[y, z,
+    /// resultant]` at each support node (m); the resultant is `d_rsi`.
     pub rms_displacement_m: Vec<[f64; 3]>,
+    /// Mean displacement `[y, z]` at each support node (m): the static drag
+    /// deflection.
+    pub mean_displacement_m: Vec<[f64; 2]>,
     /// Mean input power over the analysed record (W).
     #[serde(rename = "input_power_W")]
     pub input_power_w: f64,
@@ -367,55 +394,114 @@ fn modal_force(g_lift: &[f64], g_drag: &[f64], fy: f64, fz: f64, out: &mut [f64]
     }
 }
 
+/// Initial modal displacements: the static deflection of the free tube
+/// under the mean forcing (the static drag), `q_i = Q_mean,i / omega_i^2`
+/// for the elastic modes. Starting there avoids a free decay of the static
+/// deflection polluting the statistics when the transient is short.
+fn static_start(prep: &Prepared) -> Vec<f64> {
+    (0..prep.basis.n_modes())
+        .map(|i| {
+            let w = prep.basis.omega_rad_per_s[i];
+            if w > 0.0 {
+                (prep.g_lift[i] * prep.mean_force_n_per_m[0] + prep.g_drag[i] * prep.mean_force_n_per_m[1]) / (w * w)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The linear support-inactive tube stepped alongside (or apart from) the
+/// nonlinear run, with the same modal forces.
+struct LinearTracker {
+    integ: Integrator,
+    st: State,
+    shapes: Vec<[Vec<f64>; 2]>,
+    /// Per support: sum y, sum z, sum y^2, sum z^2.
+    sums: Vec<[f64; 4]>,
+    count: u64,
+    first_analysed: usize,
+}
+
+impl LinearTracker {
+    fn new(case: &Case, prep: &Prepared, p0: &[f64]) -> Self {
+        let nm = prep.basis.n_modes();
+        let sys = modal_system(&prep.basis, &prep.zeta, &[]);
+        let mut integ = Integrator::new(sys, prep.dt_s, 1e-9, 1, &mut []);
+        let st = integ.initial_state(static_start(prep), vec![0.0; nm], p0.to_vec(), &mut []);
+        let shapes = case
+            .supports
+            .iter()
+            .map(|s| {
+                let row = |d: Dof| {
+                    (0..nm)
+                        .map(|i| prep.basis.shapes[(dof_index(s.node, d), i)])
+                        .collect::<Vec<f64>>()
+                };
+                [row(Dof::Uy), row(Dof::Uz)]
+            })
+            .collect::<Vec<_>>();
+        LinearTracker {
+            integ,
+            st,
+            sums: vec![[0.0; 4]; shapes.len()],
+            shapes,
+            count: 0,
+            first_analysed: prep.first_analysed_step,
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, k: usize, p: &[f64]) {
+        self.integ.step(&mut self.st, p, &mut []);
+        if k == self.first_analysed {
+            self.integ.energy = Default::default();
+        }
+        if k > self.first_analysed {
+            self.count += 1;
+            for (s, sh) in self.sums.iter_mut().zip(&self.shapes) {
+                let y = crate::integrator::dot(&sh[0], &self.st.q);
+                let z = crate::integrator::dot(&sh[1], &self.st.q);
+                s[0] += y;
+                s[1] += z;
+                s[2] += y * y;
+                s[3] += z * z;
+            }
+        }
+    }
+
+    fn finish(self, dt: f64) -> LinearRun {
+        let n = self.count.max(1) as f64;
+        let t = n * dt;
+        let var = |sum: f64, sq: f64| (sq / n - (sum / n).powi(2)).max(0.0);
+        LinearRun {
+            rms_displacement_m: self
+                .sums
+                .iter()
+                .map(|s| {
+                    let (vy, vz) = (var(s[0], s[2]), var(s[1], s[3]));
+                    [vy.sqrt(), vz.sqrt(), (vy + vz).sqrt()]
+                })
+                .collect(),
+            mean_displacement_m: self.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
+            input_power_w: self.integ.energy.input_j / t,
+            dissipated_power_w: self.integ.energy.modal_damping_j / t,
+        }
+    }
+}
+
 /// The linear run with supports inactive: r.m.s. displacement at the
 /// support nodes over the analysed record.
 pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> LinearRun {
     let nm = prep.basis.n_modes();
-    let sys = modal_system(&prep.basis, &prep.zeta, &[]);
-    let mut integ = Integrator::new(sys, prep.dt_s, 1e-9, 1, &mut []);
     let mut p = vec![0.0; nm];
     modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p);
-    let mut st = integ.initial_state(vec![0.0; nm], vec![0.0; nm], p.clone(), &mut []);
-    let shapes: Vec<[Vec<f64>; 2]> = case
-        .supports
-        .iter()
-        .map(|s| {
-            let row = |d: Dof| {
-                (0..nm)
-                    .map(|i| prep.basis.shapes[(dof_index(s.node, d), i)])
-                    .collect::<Vec<f64>>()
-            };
-            [row(Dof::Uy), row(Dof::Uz)]
-        })
-        .collect();
-    let mut sums = vec![[0.0f64; 2]; shapes.len()];
-    let mut count = 0u64;
+    let mut lin = LinearTracker::new(case, prep, &p);
     for k in 1..=prep.n_steps {
         modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[k], forcing.drag[k], &mut p);
-        integ.step(&mut st, &p, &mut []);
-        if k == prep.first_analysed_step {
-            integ.energy = Default::default();
-        }
-        if k > prep.first_analysed_step {
-            count += 1;
-            for (s, sh) in sums.iter_mut().zip(&shapes) {
-                let y: f64 = sh[0].iter().zip(&st.q).map(|(a, b)| a * b).sum();
-                let z: f64 = sh[1].iter().zip(&st.q).map(|(a, b)| a * b).sum();
-                s[0] += y * y;
-                s[1] += z * z;
-            }
-        }
+        lin.step(k, &p);
     }
-    let n = count.max(1) as f64;
-    let t = n * prep.dt_s;
-    LinearRun {
-        rms_displacement_m: sums
-            .iter()
-            .map(|s| [(s[0] / n).sqrt(), (s[1] / n).sqrt(), ((s[0] + s[1]) / n).sqrt()])
-            .collect(),
-        input_power_w: integ.energy.input_j / t,
-        dissipated_power_w: integ.energy.modal_damping_j / t,
-    }
+    lin.finish(prep.dt_s)
 }
 
 /// Solver figures of a run.
@@ -543,9 +629,12 @@ pub struct SupportSummary {
     /// Support totals.
     #[serde(flatten)]
     pub total: TypeStats,
-    /// r.m.s. displacement at the support node.
+    /// r.m.s. of the fluctuating displacement at the support node.
     pub rms_displacement_m: Rms3,
+    /// Mean displacement `[y, z]` at the support node (m).
+    pub mean_displacement_m: [f64; 2],
     /// Dominant peak of the lift displacement PSD (Hz).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub psd_peak_hz: Option<f64>,
     /// Per contact type.
     pub by_type: BTreeMap<String, TypeStats>,
@@ -606,6 +695,7 @@ fn nonlinear_run(
     prep: &Prepared,
     forcing: &ForcingRecords,
     observer: &mut dyn Observer,
+    mut linear: Option<&mut LinearTracker>,
 ) -> Result<NonlinearOutcome, SimulationError> {
     let nm = prep.basis.n_modes();
     let mut supports: Vec<SupportContact> = case
@@ -629,7 +719,7 @@ fn nonlinear_run(
     );
     let mut p = vec![0.0; nm];
     modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p);
-    let mut st: State = integ.initial_state(vec![0.0; nm], vec![0.0; nm], p.clone(), &mut supports);
+    let mut st: State = integ.initial_state(static_start(prep), vec![0.0; nm], p.clone(), &mut supports);
     let decimation = ((0.5 / PSD_NYQUIST_HZ) / prep.dt_s).floor().max(1.0) as usize;
     let analysed = prep.n_steps - prep.first_analysed_step;
     let mut acc: Vec<SupportAccumulator> = supports
@@ -654,6 +744,9 @@ fn nonlinear_run(
     for k in 1..=prep.n_steps {
         modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[k], forcing.drag[k], &mut p);
         integ.step(&mut st, &p, &mut supports);
+        if let Some(l) = linear.as_deref_mut() {
+            l.step(k, &p);
+        }
         if k == prep.first_analysed_step {
             integ.energy = Default::default();
             e_start = integ.mechanical_energy(&st);
@@ -736,12 +829,17 @@ pub fn run(
     let (linear, nonlinear) = if options.threads > 1 {
         std::thread::scope(|s| {
             let h = s.spawn(|| linear_run(case, &prep, &forcing));
-            let nl = nonlinear_run(case, &prep, &forcing, observer);
+            let nl = nonlinear_run(case, &prep, &forcing, observer, None);
             (h.join().expect("linear run thread panicked"), nl)
         })
     } else {
-        let l = linear_run(case, &prep, &forcing);
-        (l, nonlinear_run(case, &prep, &forcing, observer))
+        // one thread: the linear tube steps in the same loop, on the same
+        // modal forces (identical arithmetic, so identical numbers)
+        let mut p0 = vec![0.0; prep.basis.n_modes()];
+        modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p0);
+        let mut lin = LinearTracker::new(case, &prep, &p0);
+        let nl = nonlinear_run(case, &prep, &forcing, observer, Some(&mut lin));
+        (lin.finish(prep.dt_s), nl)
     };
     let nl = nonlinear?;
     summarise(case, &prep, &forcing, linear, nl)
@@ -826,6 +924,7 @@ fn summarise(
                 z: rms[1],
                 resultant: rms[2],
             },
+            mean_displacement_m: acc.mean_displacement(),
             psd_peak_hz: peak,
             by_type,
         });

@@ -15,8 +15,9 @@
 //! - segment contact: mean contact length over segment-contact time, and the
 //!   r.m.s. contact pressure of HWD05 Eq. (34),
 //!   `P_imp = sqrt(mean((F/b)^2))` over the whole record (N/m);
-//! - r.m.s. displacement at the support node `sqrt(mean(d^2))` (about zero,
-//!   so a static drag deflection is included), per direction and resultant.
+//! - r.m.s. displacement at the support node: of the fluctuating part (mean
+//!   removed; the mean, e.g. the static drag deflection, is reported apart),
+//!   per direction and resultant `sqrt(var_y + var_z)`.
 //!
 //! Everything is split by contact type (point, segment, edge); the support
 //! totals sum the types.
@@ -130,6 +131,8 @@ pub struct SupportAccumulator {
     /// Per contact type, indexed by [`ContactType::index`].
     pub by_type: [ForceAccumulator; 3],
     samples: u64,
+    sum_y: f64,
+    sum_z: f64,
     sum_y2: f64,
     sum_z2: f64,
     /// Decimated lift and drag displacement at the support node, for the PSD.
@@ -150,6 +153,8 @@ impl SupportAccumulator {
             total: ForceAccumulator::default(),
             by_type: [ForceAccumulator::default(); 3],
             samples: 0,
+            sum_y: 0.0,
+            sum_z: 0.0,
             sum_y2: 0.0,
             sum_z2: 0.0,
             psd_y: Vec::with_capacity(capacity),
@@ -187,6 +192,8 @@ impl SupportAccumulator {
         }
         self.total.add(f.iter().sum(), w.iter().sum(), pf.iter().sum(), 0.0);
         self.samples += 1;
+        self.sum_y += y;
+        self.sum_z += z;
         self.sum_y2 += y * y;
         self.sum_z2 += z * z;
         self.acc_y += y;
@@ -202,12 +209,19 @@ impl SupportAccumulator {
         }
     }
 
-    /// r.m.s. displacements `[y, z, resultant]` (m).
+    /// r.m.s. of the fluctuating displacement (mean removed) `[y, z,
+    /// resultant]` (m).
     pub fn rms_displacement(&self) -> [f64; 3] {
         let n = self.samples.max(1) as f64;
-        let y = self.sum_y2 / n;
-        let z = self.sum_z2 / n;
+        let y = (self.sum_y2 / n - (self.sum_y / n).powi(2)).max(0.0);
+        let z = (self.sum_z2 / n - (self.sum_z / n).powi(2)).max(0.0);
         [y.sqrt(), z.sqrt(), (y + z).sqrt()]
+    }
+
+    /// Mean displacement `[y, z]` (m).
+    pub fn mean_displacement(&self) -> [f64; 2] {
+        let n = self.samples.max(1) as f64;
+        [self.sum_y / n, self.sum_z / n]
     }
 
     /// Number of samples taken.

@@ -25,10 +25,11 @@
 //!
 //! Finite-width model: the support covers `[x_A - w/2, x_A + w/2]`. On each
 //! side of the PCN (the elements left and right of it) and for each bar:
-//! edge contact ([`edge`]) when the PCN does not penetrate, the tube heads
-//! into the bar beyond the support edge and the edge point B penetrates;
-//! otherwise segment contact ([`segment`]) over the part of the support
-//! extent where the interpolated penetration is positive. Both sides act at
+//! edge contact ([`edge`]) when the PCN touches no surface of the support
+//! (HWD05 condition (i), read at support level), the tube heads into the
+//! bar beyond the support edge and the edge point B penetrates; otherwise
+//! segment contact ([`segment`]) over the part of the support extent where
+//! the interpolated penetration is positive (it need not contain the PCN). Both sides act at
 //! once and are summed.
 //!
 //! Friction per contact slot (one per bar and contact kind and side) uses the
@@ -289,12 +290,26 @@ impl SupportContact {
         }
         self.candidates.clear();
         let n_surf = n_surfaces(&self.geometry);
+        // HWD05 edge condition (i) is a support-level one: edge contact is
+        // possible only while the PCN is within the clearance of every
+        // surface of the support
+        let pcn_free = match self.model {
+            ContactModel::Point => true,
+            ContactModel::FiniteWidth { .. } => {
+                let o = self.pcn_offset();
+                let (uy, uz) = (u[o + Dof::Uy as usize], u[o + Dof::Uz as usize]);
+                (0..n_surf).all(|s| match self.surface(s, uy, uz) {
+                    Some((n, c)) => n[0] * uy + n[1] * uz - c <= 0.0,
+                    None => true,
+                })
+            }
+        };
         for s in 0..n_surf {
             match self.model {
                 ContactModel::Point => self.point_normal(s, u, v, f),
                 ContactModel::FiniteWidth {
                     gap_stiffness_n_per_m2, ..
-                } => self.width_normal(s, gap_stiffness_n_per_m2, u, v, f),
+                } => self.width_normal(s, gap_stiffness_n_per_m2, pcn_free, u, v, f),
             }
         }
         // friction: known forces first, then the joint stick solve
@@ -452,8 +467,9 @@ impl SupportContact {
     }
 
     /// Finite-width model normal forces on surface `s`, both sides.
-    fn width_normal(&mut self, s: usize, kg: f64, u: &[f64], v: &[f64], f: &mut [f64]) {
-        for (side_idx, side) in self.sides.clone().iter().enumerate() {
+    fn width_normal(&mut self, s: usize, kg: f64, pcn_free: bool, u: &[f64], v: &[f64], f: &mut [f64]) {
+        for si in 0..self.sides.len() {
+            let side = self.sides[si];
             let o0 = side.node0 * DOF_PER_NODE;
             let o1 = o0 + DOF_PER_NODE;
             // lateral displacement at the support edge, for the drilled hole's normal
@@ -468,12 +484,16 @@ impl SupportContact {
                 continue;
             };
             let el = local_element(side.le, u, v, o0, n);
-            // side index 0 is the first side in `sides`; slots are laid out
+            // slots are laid out
             // [segment left, segment right, edge left, edge right]
             let lr = if side.outward < 0.0 { 0 } else { 1 };
-            let _ = side_idx;
             let base = s * 4;
-            if let Some(e) = edge::edge_load(&el, c, self.stiffness, self.alpha, side.xi_edge, side.outward) {
+            let edge = if pcn_free {
+                edge::edge_load(&el, c, self.stiffness, self.alpha, side.xi_edge, side.outward)
+            } else {
+                None
+            };
+            if let Some(e) = edge {
                 let k = base + 2 + lr;
                 add_local(&e.nodal, o0, n, f);
                 self.outputs[k] = SlotOutput {

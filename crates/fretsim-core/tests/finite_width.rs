@@ -1,0 +1,177 @@
+//! The finite-width (edge + segment) support model on the HWD05 tubes:
+//! limits, the trends HWD05 reports, and friction work. Short records
+//! (12 modes per plane, 1.5 s), so the tolerances are those of the trends,
+//! not of converged statistics.
+
+use fretsim_core::canonical;
+use fretsim_core::case::{Case, ContactModel, Friction, SupportGeometry};
+use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
+
+const KG: f64 = 2e8;
+
+fn cantilever(model: ContactModel, clearance_ratio: f64, duration_s: f64) -> Case {
+    let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
+    let mut sup = canonical::support(node, canonical::flat_bar_pair(0.0), model);
+    sup.friction = Friction::ForceBalance {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        v0_m_per_s: 1e-4,
+    };
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, duration_s, 11);
+    case.solver.transient_s = 0.3;
+    set_clearance_ratio(&mut case, clearance_ratio);
+    case
+}
+
+/// Set every bar's clearance to `ratio` times d_rsi of the support.
+fn set_clearance_ratio(case: &mut Case, ratio: f64) {
+    let prep = simulation::prepare(case).unwrap();
+    let forcing = simulation::forcing_records(case, &prep).unwrap();
+    let d_rsi = simulation::linear_run(case, &prep, &forcing).rms_displacement_m[0][2];
+    if let SupportGeometry::Bars(bars) = &mut case.supports[0].geometry {
+        for b in bars {
+            b.clearance_m = ratio * d_rsi;
+        }
+    }
+}
+
+fn width(w: f64, kg: f64) -> ContactModel {
+    ContactModel::FiniteWidth {
+        width_m: w,
+        gap_stiffness_n_per_m2: kg,
+    }
+}
+
+fn run(case: &Case) -> SimulationResult {
+    simulation::run(case, RunOptions::default(), &mut NoObserver).unwrap()
+}
+
+fn frms(r: &SimulationResult, t: &str) -> f64 {
+    r.supports[0].by_type[t].rms_impact_force_n
+}
+
+#[test]
+fn narrow_support_approaches_the_single_point_model() {
+    let d = canonical::HWD05_OD_M;
+    // the limit holds for the same total stiffness, K_g w = K; 3 s records
+    // (the impacting response scatters by about 10 % between short records)
+    let point = run(&cantilever(ContactModel::Point, 0.1, 3.0));
+    let w = 0.05 * d;
+    let narrow = run(&cantilever(width(w, 1e6 / w), 0.1, 3.0));
+    let (fp, fw) = (point.supports[0].total.rms_impact_force_n, narrow.supports[0].total.rms_impact_force_n);
+    let rel = (fw - fp).abs() / fp;
+    eprintln!("w/D = 0.05: F_rms {fw:.4e} N vs point {fp:.4e} N ({:.1} %)", rel * 100.0);
+    assert!(fp > 0.0 && rel < 0.10, "finite width {fw} vs point {fp}");
+}
+
+#[test]
+fn segment_plus_edge_force_is_close_to_the_single_point_force() {
+    let point = run(&cantilever(ContactModel::Point, 0.2, 1.5));
+    let wide = run(&cantilever(width(0.015, KG), 0.2, 1.5));
+    let fp = point.supports[0].total.rms_impact_force_n;
+    let fw = wide.supports[0].total.rms_impact_force_n;
+    let rel = (fw - fp).abs() / fp;
+    eprintln!(
+        "w = 15 mm: segment {:.4e} N, edge {:.4e} N, total {fw:.4e} N; point {fp:.4e} N ({:.1} %)",
+        frms(&wide, "segment"),
+        frms(&wide, "edge"),
+        rel * 100.0
+    );
+    assert!(frms(&wide, "edge") > 0.0, "edge contact expected at C/d_rsi = 0.2");
+    assert!(rel < 0.15, "finite width {fw} vs point {fp}");
+}
+
+#[test]
+fn zero_clearance_gives_segment_contact_only() {
+    let r = run(&cantilever(width(0.015, KG), 0.0, 1.5));
+    let s = &r.supports[0];
+    let (seg, edge) = (&s.by_type["segment"], &s.by_type["edge"]);
+    eprintln!(
+        "C = 0: segment ratio {:.4}, edge ratio {:.2e}, edge F_rms {:.3e} N, segment F_rms {:.3e} N",
+        seg.contact_ratio, edge.contact_ratio, edge.rms_impact_force_n, seg.rms_impact_force_n
+    );
+    assert!(seg.contact_ratio > 0.99, "segment contact ratio {}", seg.contact_ratio);
+    assert!(edge.contact_ratio < 1e-3, "edge contact ratio {}", edge.contact_ratio);
+    assert!(edge.rms_impact_force_n < 0.01 * seg.rms_impact_force_n);
+}
+
+#[test]
+fn gap_stiffness_has_a_weak_effect_on_the_impact_force() {
+    // the edge spring is kept matched to the segment stiffness of half the
+    // width (K_spr = K_g w / 2): with K_spr held fixed, a stiffer K_g makes
+    // the edge-to-segment switch a force jump and the sensitivity is 20-35 %
+    let f = |kg: f64| {
+        let mut c = cantilever(width(0.015, kg), 0.5, 2.0);
+        c.supports[0].contact_stiffness_n_per_m = kg * 0.0075;
+        run(&c).supports[0].total.rms_impact_force_n
+    };
+    let (a, b) = (f(1e8), f(5e8));
+    let rel = (b - a).abs() / a;
+    eprintln!("K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:.1} %)", rel * 100.0);
+    assert!(rel < 0.10);
+}
+
+#[test]
+fn two_span_tube_shows_segment_contact_only() {
+    let mut sup = canonical::support(15, canonical::flat_bar_pair(0.0), width(0.015, KG));
+    sup.friction = Friction::ForceBalance {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        v0_m_per_s: 1e-4,
+    };
+    let mut case = canonical::turbulence_case(canonical::hwd05_two_span(), vec![sup], 12, 1.5, 5);
+    case.solver.transient_s = 0.3;
+    set_clearance_ratio(&mut case, 0.2);
+    let r = run(&case);
+    let s = &r.supports[0];
+    eprintln!(
+        "two-span: segment ratio {:.4} F_rms {:.3e} N; edge ratio {:.2e} F_rms {:.3e} N",
+        s.by_type["segment"].contact_ratio,
+        s.by_type["segment"].rms_impact_force_n,
+        s.by_type["edge"].contact_ratio,
+        s.by_type["edge"].rms_impact_force_n
+    );
+    assert!(s.by_type["segment"].contact_ratio > 0.01);
+    assert!(s.by_type["edge"].rms_impact_force_n < 0.01 * s.by_type["segment"].rms_impact_force_n);
+}
+
+#[test]
+fn friction_power_equals_mu_times_normal_work_rate_while_sliding() {
+    // velocity-limited friction with a tiny V0: the friction force is
+    // mu Fn against the sliding velocity at every sliding instant
+    let mut case = cantilever(width(0.015, KG), 0.2, 1.5);
+    case.supports[0].friction = Friction::VelocityLimited {
+        mu: 0.1,
+        v0_m_per_s: 1e-8,
+    };
+    let r = run(&case);
+    for t in ["segment", "edge"] {
+        let s = &r.supports[0].by_type[t];
+        let rel = (s.friction_power_w - 0.1 * s.normal_work_rate_w).abs() / (0.1 * s.normal_work_rate_w);
+        eprintln!("{t}: friction power {:.6e} W, mu W_N {:.6e} W", s.friction_power_w, 0.1 * s.normal_work_rate_w);
+        assert!(s.normal_work_rate_w > 0.0);
+        assert!(rel < 1e-3, "{t}: relative difference {rel:e}");
+    }
+}
+
+/// First response peak with zero clearance and a stiff support: clamped-like
+/// for a wide support, pinned-like for a narrow one.
+#[test]
+fn rigid_support_limits_clamped_and_pinned() {
+    let peak = |w: f64| {
+        let mut case = cantilever(width(w, 2e11), 0.0, 1.5);
+        case.supports[0].friction = Friction::None;
+        case.supports[0].contact_stiffness_n_per_m = 1e9;
+        case.solver.dt_s = Some(2e-6);
+        let r = run(&case);
+        r.supports[0].psd_peak_hz.unwrap()
+    };
+    let wide = peak(0.010);
+    let narrow = peak(0.0003);
+    // a wide support clamps the tube over its width: the free span ends at
+    // the support edge, 5 mm short of the node, so the clamped-at-node
+    // 189.4 Hz is approached from above, (L / (L - w/2))^2 = 1.017
+    eprintln!("zero clearance: first peak {wide:.1} Hz (w = 10 mm, clamped 189.4), {narrow:.1} Hz (w = 0.3 mm, pinned 130.5)");
+    assert!((wide - 189.4).abs() / 189.4 < 0.04, "wide support peak {wide} Hz");
+    assert!((narrow - 130.5).abs() / 130.5 < 0.02, "narrow support peak {narrow} Hz");
+}

@@ -751,7 +751,7 @@ pub fn welch_psd(x: &[f64], dt_s: f64, segment_len: usize) -> (Vec<f64>, Vec<f64
     }
     // P_k = c_k |X_k|^2 dt / (sum w^2), c_k = 2 except DC and Nyquist.
     let scale = dt_s / (window_power * n_seg as f64);
-    let nyquist = if l % 2 == 0 { Some(l / 2) } else { None };
+    let nyquist = if l.is_multiple_of(2) { Some(l / 2) } else { None };
     let psd: Vec<f64> = acc
         .iter()
         .enumerate()
@@ -1274,12 +1274,12 @@ mod tests {
     #[test]
     fn fast_lengths() {
         let smooth_even = |m: usize| {
-            if m % 2 != 0 {
+            if !m.is_multiple_of(2) {
                 return false;
             }
             let mut r = m / 2;
             for p in [2, 3, 5, 7] {
-                while r % p == 0 {
+                while r.is_multiple_of(p) {
                     r /= p;
                 }
             }

@@ -140,6 +140,10 @@ pub struct Integrator {
     h2: Vec<f64>,
     damping: Vec<f64>,
     flex: Vec<f64>,
+    /// G restricted to the active DOFs, dense row major.
+    flex_act: Vec<f64>,
+    /// Gathered forces on the active DOFs.
+    f_act: Vec<f64>,
     /// Contact DOFs that some retained mode moves (the others stay 0).
     active: Vec<usize>,
     inactive: Vec<usize>,
@@ -206,6 +210,13 @@ impl Integrator {
                     .sum();
             }
         }
+        let na = active.len();
+        let mut flex_act = vec![0.0; na * na];
+        for (i, &a) in active.iter().enumerate() {
+            for (j, &b) in active.iter().enumerate() {
+                flex_act[i * na + j] = flex[a * nc + b];
+            }
+        }
         let mut offsets = Vec::with_capacity(supports.len() + 1);
         let mut o = 0;
         for s in supports.iter_mut() {
@@ -232,6 +243,8 @@ impl Integrator {
             h2,
             damping,
             flex,
+            f_act: vec![0.0; na],
+            flex_act,
             active,
             inactive,
             tol,
@@ -316,7 +329,6 @@ impl Integrator {
     /// `t_{n+1}`. Returns the number of pseudo-force iterations.
     pub fn step(&mut self, st: &mut State, p_next: &[f64], supports: &mut [SupportContact]) -> u32 {
         let nm = self.sys.n_modes();
-        let nc = self.sys.n_contact_dofs;
         let two_dt = 2.0 / self.dt;
         // contact-free prediction: y* = T y_n + h (p_n + p_ext,n+1)
         predict(
@@ -347,9 +359,12 @@ impl Integrator {
             self.f_old.copy_from_slice(&st.f_c);
             loop {
                 iters += 1;
-                for &a in &self.active {
-                    let g = &self.flex[a * nc..(a + 1) * nc];
-                    let gf: f64 = self.active.iter().map(|&b| g[b] * self.f_old[b]).sum();
+                let na = self.active.len();
+                for (j, &b) in self.active.iter().enumerate() {
+                    self.f_act[j] = self.f_old[b];
+                }
+                for (i, &a) in self.active.iter().enumerate() {
+                    let gf = dot(&self.flex_act[i * na..(i + 1) * na], &self.f_act);
                     self.u_try[a] = self.u_star[a] + gf;
                     self.v_try[a] = self.v_star[a] + two_dt * gf;
                 }
@@ -387,9 +402,12 @@ impl Integrator {
             // f_old holds the last evaluated force; the contact DOFs
             // consistent with it:
             let mut work = 0.0;
-            for &a in &self.active {
-                let g = &self.flex[a * nc..(a + 1) * nc];
-                let gf: f64 = self.active.iter().map(|&b| g[b] * self.f_old[b]).sum();
+            let na = self.active.len();
+            for (j, &b) in self.active.iter().enumerate() {
+                self.f_act[j] = self.f_old[b];
+            }
+            for (i, &a) in self.active.iter().enumerate() {
+                let gf = dot(&self.flex_act[i * na..(i + 1) * na], &self.f_act);
                 let u_new = self.u_star[a] + gf;
                 // contact work, trapezoidal: the exact discrete work of
                 // average-acceleration Newmark

@@ -58,9 +58,15 @@ fn narrow_support_approaches_the_single_point_model() {
     let point = run(&cantilever(ContactModel::Point, 0.1, 3.0));
     let w = 0.05 * d;
     let narrow = run(&cantilever(width(w, 1e6 / w), 0.1, 3.0));
-    let (fp, fw) = (point.supports[0].total.rms_impact_force_n, narrow.supports[0].total.rms_impact_force_n);
+    let (fp, fw) = (
+        point.supports[0].total.rms_impact_force_n,
+        narrow.supports[0].total.rms_impact_force_n,
+    );
     let rel = (fw - fp).abs() / fp;
-    eprintln!("w/D = 0.05: F_rms {fw:.4e} N vs point {fp:.4e} N ({:.1} %)", rel * 100.0);
+    eprintln!(
+        "w/D = 0.05: F_rms {fw:.4e} N vs point {fp:.4e} N ({:.1} %)",
+        rel * 100.0
+    );
     assert!(fp > 0.0 && rel < 0.10, "finite width {fw} vs point {fp}");
 }
 
@@ -107,7 +113,10 @@ fn gap_stiffness_has_a_weak_effect_on_the_impact_force() {
     };
     let (a, b) = (f(1e8), f(5e8));
     let rel = (b - a).abs() / a;
-    eprintln!("K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:.1} %)", rel * 100.0);
+    eprintln!(
+        "K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:.1} %)",
+        rel * 100.0
+    );
     assert!(rel < 0.10);
 }
 
@@ -148,7 +157,11 @@ fn friction_power_equals_mu_times_normal_work_rate_while_sliding() {
     for t in ["segment", "edge"] {
         let s = &r.supports[0].by_type[t];
         let rel = (s.friction_power_w - 0.1 * s.normal_work_rate_w).abs() / (0.1 * s.normal_work_rate_w);
-        eprintln!("{t}: friction power {:.6e} W, mu W_N {:.6e} W", s.friction_power_w, 0.1 * s.normal_work_rate_w);
+        eprintln!(
+            "{t}: friction power {:.6e} W, mu W_N {:.6e} W",
+            s.friction_power_w,
+            0.1 * s.normal_work_rate_w
+        );
         assert!(s.normal_work_rate_w > 0.0);
         assert!(rel < 1e-3, "{t}: relative difference {rel:e}");
     }
@@ -171,7 +184,9 @@ fn rigid_support_limits_clamped_and_pinned() {
     // a wide support clamps the tube over its width: the free span ends at
     // the support edge, 5 mm short of the node, so the clamped-at-node
     // 189.4 Hz is approached from above, (L / (L - w/2))^2 = 1.017
-    eprintln!("zero clearance: first peak {wide:.1} Hz (w = 10 mm, clamped 189.4), {narrow:.1} Hz (w = 0.3 mm, pinned 130.5)");
+    eprintln!(
+        "zero clearance: first peak {wide:.1} Hz (w = 10 mm, clamped 189.4), {narrow:.1} Hz (w = 0.3 mm, pinned 130.5)"
+    );
     assert!((wide - 189.4).abs() / 189.4 < 0.04, "wide support peak {wide} Hz");
     assert!((narrow - 130.5).abs() / 130.5 < 0.02, "narrow support peak {narrow} Hz");
 }

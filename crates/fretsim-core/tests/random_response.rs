@@ -3,6 +3,8 @@
 //! result, and the energy balance against the turbulence input power of
 //! HWD05 Eq. (30).
 
+#![allow(clippy::needless_range_loop)] // the modal sum indexes several arrays by mode
+
 use fretsim_core::canonical;
 use fretsim_core::case::{ContactModel, Spectrum};
 use fretsim_core::simulation::{self, NoObserver, RunOptions};

@@ -165,14 +165,14 @@ fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&
             "{:>4} {:>12} {:>8} {:>14} {:>10}",
             "n", "f [Hz]", "plane", "m_peak [kg]", "J"
         );
-        for i in 0..basis.n_modes() {
+        for (i, j) in ja.iter().enumerate() {
             println!(
                 "{:>4} {:>12.3} {:>8} {:>14.5e} {:>10.5}",
                 i + 1,
                 basis.frequencies_hz[i],
                 basis.planes[i].as_str(),
                 basis.modal_mass_unit_peak(i),
-                ja[i]
+                j
             );
         }
         println!(

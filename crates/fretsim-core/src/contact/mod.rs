@@ -131,6 +131,8 @@ pub struct SupportContact {
     /// Axial position of the PCN (m).
     pub x_m: f64,
     geometry: SupportGeometry,
+    /// Outward normal `(n_y, n_z)` and clearance of each bar.
+    bar_frames: Vec<([f64; 2], f64)>,
     model: ContactModel,
     stiffness: f64,
     alpha: f64,
@@ -221,6 +223,13 @@ impl SupportContact {
             x_m: xa,
             nodes,
             geometry: support.geometry.clone(),
+            bar_frames: match &support.geometry {
+                SupportGeometry::Bars(bars) => bars
+                    .iter()
+                    .map(|b| ([b.normal_angle_rad.cos(), b.normal_angle_rad.sin()], b.clearance_m))
+                    .collect(),
+                SupportGeometry::DrilledHole { .. } => Vec::new(),
+            },
             model: support.model,
             stiffness: support.contact_stiffness_n_per_m,
             alpha: support.damping_alpha_s_per_m,
@@ -360,8 +369,8 @@ impl SupportContact {
         for (cb, &kb) in self.candidates.iter().enumerate() {
             for s in 0..2 {
                 let rb = &self.rows[kb][s];
-                for i in 0..nd {
-                    gp[i] = dot(&self.flex[i * nd..(i + 1) * nd], &rb[..nd]);
+                for (i, g) in gp.iter_mut().enumerate() {
+                    *g = dot(&self.flex[i * nd..(i + 1) * nd], &rb[..nd]);
                 }
                 for (ca, &ka) in self.candidates.iter().enumerate() {
                     for r in 0..2 {
@@ -428,10 +437,7 @@ impl SupportContact {
                     Some(([dy / r, dz / r], *clearance_m))
                 }
             }
-            SupportGeometry::Bars(bars) => {
-                let b = bars[s];
-                Some(([b.normal_angle_rad.cos(), b.normal_angle_rad.sin()], b.clearance_m))
-            }
+            SupportGeometry::Bars(_) => Some(self.bar_frames[s]),
         }
     }
 
@@ -483,6 +489,15 @@ impl SupportContact {
             let Some((n, c)) = self.surface(s, lat(Dof::Uy, Dof::Sy), lat(Dof::Uz, Dof::Sz)) else {
                 continue;
             };
+            // the displacement along n is a cubic on the element whose
+            // Bezier control points bound it: below the clearance, neither
+            // edge nor segment contact is possible on this side
+            let dn = |o: usize, d: Dof| n[0] * u[o + d as usize] + n[1] * u[o + (d as usize + 1)];
+            let (w0, s0, w1, s1) = (dn(o0, Dof::Uy), dn(o0, Dof::Sy), dn(o1, Dof::Uy), dn(o1, Dof::Sy));
+            let third = side.le / 3.0;
+            if w0.max(w1).max(w0 + third * s0).max(w1 - third * s1) <= c {
+                continue;
+            }
             let el = local_element(side.le, u, v, o0, n);
             // slots are laid out
             // [segment left, segment right, edge left, edge right]

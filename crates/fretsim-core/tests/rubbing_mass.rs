@@ -132,3 +132,28 @@ fn spring_damper_friction_matches_analytic_work_rate() {
         1e-5,
     );
 }
+
+/// The velocity-limited model cannot stick: below V0 the mass creeps, so
+/// the work rate stays finite at A = 0.99 and deviates where the exact
+/// solution sticks. Measured here with V0 = 1 mm/s: 0.001 % at A = 15,
+/// 2.3 % at A = 1.5 (asserted within 0.5 % and 3 %), and 6.3e-3 W instead
+/// of 0 at A = 0.99.
+#[test]
+fn velocity_limited_friction_is_close_to_analytic_work_rate() {
+    let law = Friction::VelocityLimited {
+        mu: 0.1,
+        v0_m_per_s: 1e-3,
+    };
+    for (a, wref, tol) in [(15.0, 15.2671, 5e-3), (1.5, 0.409062, 3e-2)] {
+        let (w, _) = rubbing_mass(law, a, 1e-5);
+        let rel = (w - wref).abs() / wref;
+        eprintln!(
+            "VLFM A = {a}: W_N = {w:.6e} W (reference {wref:.6e}, {:.3} %)",
+            rel * 100.0
+        );
+        assert!(rel < tol, "A = {a}: relative deviation {rel:.3e} > {tol:e}");
+    }
+    let (w, _) = rubbing_mass(law, 0.99, 1e-5);
+    eprintln!("VLFM A = 0.99: W_N = {w:.3e} W (exact solution sticks: 0)");
+    assert!(w > 0.0, "VLFM creeps below V0, so it cannot give exactly zero");
+}

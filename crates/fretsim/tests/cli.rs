@@ -142,17 +142,17 @@ fn malformed_cases_exit_with_code_2_and_name_the_field() {
         ),
         (
             "unknown friction model",
-            set_line(&b, "model = \"velocity_limited\"", "model = \"sticky\""),
+            set_line(&b, "model = \"force_balance\"", "model = \"sticky\""),
             "model",
         ),
         (
             "width with point model",
-            set_line(&b, "model = \"point\"", "model = \"point\"\nwidth_m = 0.015"),
+            set_line(&b, "model = \"finite_width\"", "model = \"point\""),
             "supports[0].width_m",
         ),
         (
             "finite width without width",
-            set_line(&b, "model = \"point\"", "model = \"finite_width\""),
+            set_line(&b, "width_m", ""),
             "supports[0].width_m",
         ),
         (
@@ -302,9 +302,13 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
     ] {
         assert!(s.get(key).is_some(), "support lacks {key}");
     }
-    assert!(s["by_type"]["point"]["rms_impact_force_N"].is_number());
+    assert!(s["by_type"]["segment"]["rms_contact_pressure_N_per_m"].is_number());
+    assert!(s["by_type"]["edge"]["rms_impact_force_N"].is_number());
+    assert!(s["dimensionless"]["width_over_diameter"].is_number());
     let ts = std::fs::read_to_string(dir.join("a/timeseries.csv")).unwrap();
-    assert!(ts.starts_with("time_s,tip_y_m,tip_z_m,tip_fn_point_N"));
+    assert!(
+        ts.starts_with("time_s,tip_y_m,tip_z_m,tip_fn_segment_N,tip_ff_segment_N,tip_fn_edge_N,tip_ff_edge_N,tip_b_m")
+    );
     assert!(dir.join("a/psd.csv").exists());
     assert!(!dir.join("a/summary.json.tmp").exists());
     // a different seed gives a different record

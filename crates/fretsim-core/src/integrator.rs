@@ -153,6 +153,9 @@ pub struct Integrator {
     pub stats: IterationStats,
     /// Energy accumulators (reset by the driver at the end of the transient).
     pub energy: EnergyTerms,
+    /// Accumulate the input and modal-damping work (on by default; a run
+    /// that needs no energy balance may turn it off).
+    pub track_energy: bool,
     // scratch
     q_star: Vec<f64>,
     qd_star: Vec<f64>,
@@ -251,6 +254,7 @@ impl Integrator {
             max_iter: max_iter.max(1),
             stats: IterationStats::default(),
             energy: EnergyTerms::default(),
+            track_energy: true,
             q_star: vec![0.0; nm],
             qd_star: vec![0.0; nm],
             u_star: vec![0.0; nc],
@@ -423,23 +427,37 @@ impl Integrator {
         }
         project(&self.sys, &self.active, &st.f_c, &mut st.p_contact);
         // modal update; then the energy terms as vectorisable reductions
-        update(
-            &self.q_star,
-            &self.qd_star,
-            &self.h1,
-            &self.h2,
-            &self.damping,
-            &st.p_contact,
-            p_next,
-            &mut st.q,
-            &mut st.qd,
-            &mut st.p_ext,
-            &mut self.dq,
-            &mut self.f_avg,
-            &mut self.d_avg,
-        );
-        let input = dot(&self.dq, &self.f_avg);
-        let damp = dot(&self.dq, &self.d_avg);
+        let (input, damp) = if self.track_energy {
+            update(
+                &self.q_star,
+                &self.qd_star,
+                &self.h1,
+                &self.h2,
+                &self.damping,
+                &st.p_contact,
+                p_next,
+                &mut st.q,
+                &mut st.qd,
+                &mut st.p_ext,
+                &mut self.dq,
+                &mut self.f_avg,
+                &mut self.d_avg,
+            );
+            (dot(&self.dq, &self.f_avg), dot(&self.dq, &self.d_avg))
+        } else {
+            update_state(
+                &self.q_star,
+                &self.qd_star,
+                &self.h1,
+                &self.h2,
+                &st.p_contact,
+                p_next,
+                &mut st.q,
+                &mut st.qd,
+                &mut st.p_ext,
+            );
+            (0.0, 0.0)
+        };
         self.energy.input_j += input;
         self.energy.modal_damping_j += damp;
         st.step += 1;
@@ -533,6 +551,30 @@ fn update(
         fd[i] = 0.5 * c[i] * (qd_new + qd[i]);
         q[i] = q_new;
         qd[i] = qd_new;
+        pe[i] = pn[i];
+    }
+}
+
+/// [`update`] without the energy terms.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn update_state(
+    qs: &[f64],
+    qds: &[f64],
+    h1: &[f64],
+    h2: &[f64],
+    pc: &[f64],
+    pn: &[f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+    pe: &mut [f64],
+) {
+    let n = q.len();
+    let (qs, qds, h1, h2, pc, pn) = (&qs[..n], &qds[..n], &h1[..n], &h2[..n], &pc[..n], &pn[..n]);
+    let (qd, pe) = (&mut qd[..n], &mut pe[..n]);
+    for i in 0..n {
+        q[i] = qs[i] + h1[i] * pc[i];
+        qd[i] = qds[i] + h2[i] * pc[i];
         pe[i] = pn[i];
     }
 }

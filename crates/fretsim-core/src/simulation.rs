@@ -363,12 +363,13 @@ pub struct LinearRun {
     /// Mean displacement `[y, z]` at each support node (m): the static drag
     /// deflection.
     pub mean_displacement_m: Vec<[f64; 2]>,
-    /// Mean input power over the analysed record (W).
-    #[serde(rename = "input_power_W")]
-    pub input_power_w: f64,
-    /// Mean power dissipated by modal damping (W).
-    #[serde(rename = "dissipated_power_W")]
-    pub dissipated_power_w: f64,
+    /// Mean input power over the analysed record (W); tracked for a
+    /// measured force history only (it is then W_tur).
+    #[serde(rename = "input_power_W", skip_serializing_if = "Option::is_none")]
+    pub input_power_w: Option<f64>,
+    /// Mean power dissipated by modal damping (W), with `input_power_w`.
+    #[serde(rename = "dissipated_power_W", skip_serializing_if = "Option::is_none")]
+    pub dissipated_power_w: Option<f64>,
 }
 
 fn modal_system(basis: &ModalBasis, zeta: &[f64], dofs: &[usize]) -> ModalSystem {
@@ -424,10 +425,13 @@ struct LinearTracker {
 }
 
 impl LinearTracker {
-    fn new(case: &Case, prep: &Prepared, p0: &[f64]) -> Self {
+    fn new(case: &Case, prep: &Prepared, p0: &[f64], track_energy: bool) -> Self {
         let nm = prep.basis.n_modes();
         let sys = modal_system(&prep.basis, &prep.zeta, &[]);
         let mut integ = Integrator::new(sys, prep.dt_s, 1e-9, 1, &mut []);
+        // the linear run's input power serves only as W_tur for a measured
+        // history (and its check); spare the work otherwise
+        integ.track_energy = track_energy;
         let st = integ.initial_state(static_start(prep), vec![0.0; nm], p0.to_vec(), &mut []);
         let shapes = case
             .supports
@@ -484,10 +488,16 @@ impl LinearTracker {
                 })
                 .collect(),
             mean_displacement_m: self.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
-            input_power_w: self.integ.energy.input_j / t,
-            dissipated_power_w: self.integ.energy.modal_damping_j / t,
+            input_power_w: self.integ.track_energy.then(|| self.integ.energy.input_j / t),
+            dissipated_power_w: self.integ.track_energy.then(|| self.integ.energy.modal_damping_j / t),
         }
     }
+}
+
+/// The linear run tracks its energy only when its input power is needed:
+/// as W_tur of a measured force history.
+fn linear_energy(case: &Case) -> bool {
+    matches!(case.excitation.source, ForcingSource::History(_))
 }
 
 /// The linear run with supports inactive: r.m.s. displacement at the
@@ -496,7 +506,7 @@ pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> Lin
     let nm = prep.basis.n_modes();
     let mut p = vec![0.0; nm];
     modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p);
-    let mut lin = LinearTracker::new(case, prep, &p);
+    let mut lin = LinearTracker::new(case, prep, &p, linear_energy(case));
     for k in 1..=prep.n_steps {
         modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[k], forcing.drag[k], &mut p);
         lin.step(k, &p);
@@ -837,7 +847,7 @@ pub fn run(
         // modal forces (identical arithmetic, so identical numbers)
         let mut p0 = vec![0.0; prep.basis.n_modes()];
         modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p0);
-        let mut lin = LinearTracker::new(case, &prep, &p0);
+        let mut lin = LinearTracker::new(case, &prep, &p0, linear_energy(case));
         let nl = nonlinear_run(case, &prep, &forcing, observer, Some(&mut lin));
         (lin.finish(prep.dt_s), nl)
     };
@@ -856,7 +866,7 @@ fn summarise(
     let t = analysed.max(1) as f64 * prep.dt_s;
     let (w_tur, w_src) = match forcing.w_tur_w {
         Some(w) => (w, "eq30"),
-        None => (linear.input_power_w, "linear_run"),
+        None => (linear.input_power_w.unwrap_or(0.0), "linear_run"),
     };
     let f_tur_l = forcing.f_tur_n_per_m * case.tube.length_m();
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };

@@ -90,5 +90,6 @@ fn energy_balance_and_turbulence_input_power() {
     );
     // the linear support-inactive run is the same computation here
     let l = &r.linear_support_inactive;
-    assert!((l.input_power_w - e.input_power_w).abs() <= 1e-12 * e.input_power_w);
+    assert_eq!(l.rms_displacement_m.len(), 0, "no supports, no support displacement");
+    assert!(l.input_power_w.is_none(), "tracked for a measured history only");
 }

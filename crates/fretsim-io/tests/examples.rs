@@ -42,6 +42,7 @@ fn every_example_parses_validates_and_round_trips() {
         "hwd05-cantilever.toml",
         "hwd05-two-span.toml",
         "bench-point.toml",
+        "bench-width.toml",
         "cantilever-table-psd.toml",
         "cantilever-history.toml",
     ] {
@@ -72,12 +73,21 @@ fn hwd05_cantilever_matches_the_paper() {
     let s = &c.supports[0];
     assert_eq!(s.node, 29);
     assert!((c.tube.length_m() - c.tube.node_x_m[29] - 0.0206).abs() < 1e-4);
-    assert_eq!(s.model, ContactModel::Point);
+    // HWD05 Sect. 3.1 set-up: finite-width flat bars, w = 15 mm,
+    // K_g = 2e8 N/m^2, force-balance friction with mu = 0.1
+    assert_eq!(
+        s.model,
+        ContactModel::FiniteWidth {
+            width_m: 0.015,
+            gap_stiffness_n_per_m2: 2e8
+        }
+    );
     assert_eq!(
         s.friction,
-        Friction::VelocityLimited {
-            mu: 0.1,
-            v0_m_per_s: 1e-3
+        Friction::ForceBalance {
+            mu_static: 0.1,
+            mu_dynamic: 0.1,
+            v0_m_per_s: 1e-4
         }
     );
     match &s.geometry {

@@ -146,6 +146,8 @@ pub struct Integrator {
     f_act: Vec<f64>,
     /// Contact DOFs that some retained mode moves (the others stay 0).
     active: Vec<usize>,
+    /// Per contact DOF, the range of modes where its shape is non-zero.
+    ranges: Vec<(usize, usize)>,
     inactive: Vec<usize>,
     tol: f64,
     max_iter: u32,
@@ -205,6 +207,14 @@ impl Integrator {
             .filter(|&c| sys.contact_shapes[c * nm..(c + 1) * nm].iter().any(|&x| x != 0.0))
             .collect();
         let inactive: Vec<usize> = (0..nc).filter(|c| !active.contains(c)).collect();
+        let ranges: Vec<(usize, usize)> = (0..nc)
+            .map(|c| {
+                let row = &sys.contact_shapes[c * nm..(c + 1) * nm];
+                let lo = row.iter().position(|&x| x != 0.0).unwrap_or(0);
+                let hi = row.iter().rposition(|&x| x != 0.0).map_or(0, |i| i + 1);
+                (lo, hi.max(lo))
+            })
+            .collect();
         let mut flex = vec![0.0; nc * nc];
         for &a in &active {
             for &b in &active {
@@ -249,6 +259,7 @@ impl Integrator {
             f_act: vec![0.0; na],
             flex_act,
             active,
+            ranges,
             inactive,
             tol,
             max_iter: max_iter.max(1),
@@ -325,7 +336,7 @@ impl Integrator {
             );
             s.commit();
         }
-        project(&self.sys, &self.active, &st.f_c, &mut st.p_contact);
+        project(&self.sys, &self.active, &self.ranges, &st.f_c, &mut st.p_contact);
         st
     }
 
@@ -353,8 +364,9 @@ impl Integrator {
         let mut iters = 0u32;
         if !self.active.is_empty() {
             for &a in &self.active {
-                let row = &self.sys.contact_shapes[a * nm..(a + 1) * nm];
-                self.u_star[a] = dot(row, &self.q_star);
+                let (lo, hi) = self.ranges[a];
+                let row = &self.sys.contact_shapes[a * nm + lo..a * nm + hi];
+                self.u_star[a] = dot(row, &self.q_star[lo..hi]);
                 // formed once per step from the Newmark relation; the
                 // difference u* - u_n is taken outside the loop so that the
                 // iterates (and force-balance sticking forces) stay exact
@@ -425,7 +437,7 @@ impl Integrator {
             }
             st.f_c.copy_from_slice(&self.f_old);
         }
-        project(&self.sys, &self.active, &st.f_c, &mut st.p_contact);
+        project(&self.sys, &self.active, &self.ranges, &st.f_c, &mut st.p_contact);
         // modal update; then the energy terms as vectorisable reductions
         let (input, damp) = if self.track_energy {
             update(
@@ -477,14 +489,15 @@ impl Integrator {
 }
 
 /// Modal contact force `phi_c^T f` over the active contact DOFs.
-fn project(sys: &ModalSystem, active: &[usize], f: &[f64], out: &mut [f64]) {
+fn project(sys: &ModalSystem, active: &[usize], ranges: &[(usize, usize)], f: &[f64], out: &mut [f64]) {
     let nm = sys.n_modes();
     out.iter_mut().for_each(|x| *x = 0.0);
     for &c in active {
         let fc = f[c];
         if fc != 0.0 {
-            let row = &sys.contact_shapes[c * nm..(c + 1) * nm];
-            for (p, phi) in out.iter_mut().zip(row) {
+            let (lo, hi) = ranges[c];
+            let row = &sys.contact_shapes[c * nm + lo..c * nm + hi];
+            for (p, phi) in out[lo..hi].iter_mut().zip(row) {
                 *p += phi * fc;
             }
         }

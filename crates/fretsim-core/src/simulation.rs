@@ -96,7 +96,8 @@ impl Default for RunOptions {
 
 /// The model ready to integrate.
 pub struct Prepared {
-    /// Unconstrained modal basis.
+    /// Unconstrained modal basis, modes grouped by plane (y, z, axial,
+    /// torsion), ascending frequency within each.
     pub basis: ModalBasis,
     /// Damping ratio per mode.
     pub zeta: Vec<f64>,
@@ -134,6 +135,32 @@ pub fn modes_of(case: &Case, supports_as: Option<NodeConstraint>) -> Result<(Mod
     Ok((basis, ja))
 }
 
+fn plane_rank(p: Plane) -> u8 {
+    match p {
+        Plane::Y => 0,
+        Plane::Z => 1,
+        Plane::Axial => 2,
+        Plane::Torsion => 3,
+        Plane::Mixed => 4,
+    }
+}
+
+/// Reorder the modes by plane (stable: ascending frequency within a plane).
+fn group_by_plane(basis: ModalBasis, ja: Vec<f64>, zeta: Vec<f64>) -> (ModalBasis, Vec<f64>, Vec<f64>) {
+    let mut perm: Vec<usize> = (0..basis.n_modes()).collect();
+    perm.sort_by_key(|&i| plane_rank(basis.planes[i]));
+    let pick = |v: &[f64]| perm.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let shapes = nalgebra::DMatrix::from_fn(basis.shapes.nrows(), perm.len(), |r, c| basis.shapes[(r, perm[c])]);
+    let b = ModalBasis {
+        frequencies_hz: pick(&basis.frequencies_hz),
+        omega_rad_per_s: pick(&basis.omega_rad_per_s),
+        planes: perm.iter().map(|&i| basis.planes[i]).collect(),
+        shapes,
+        ..basis
+    };
+    (b, pick(&ja), pick(&zeta))
+}
+
 /// Modal basis, damping, time step and forcing participation.
 pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
     let mut warnings = Vec::new();
@@ -151,6 +178,11 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
             v.clone()
         }
     };
+    // Integrate with the modes grouped by plane (y, z, axial, torsion, in
+    // ascending frequency within each): the shape of a contact DOF is then
+    // non-zero over one contiguous range of modes only, which the
+    // integrator exploits. The order is internal; reports use frequencies.
+    let (basis, joint_acceptances, zeta) = group_by_plane(basis, joint_acceptances, zeta);
     let dt_rule_s = modal::default_time_step(&basis);
     let dt_s = match case.solver.dt_s {
         Some(dt) => {
@@ -412,12 +444,21 @@ fn static_start(prep: &Prepared) -> Vec<f64> {
         .collect()
 }
 
+/// The non-zero stretch of a shape row: (first index, values).
+fn trim(row: Vec<f64>) -> (usize, Vec<f64>) {
+    let lo = row.iter().position(|&x| x != 0.0).unwrap_or(0);
+    let hi = row.iter().rposition(|&x| x != 0.0).map_or(lo, |i| i + 1);
+    (lo, row[lo..hi.max(lo)].to_vec())
+}
+
 /// The linear support-inactive tube stepped alongside (or apart from) the
 /// nonlinear run, with the same modal forces.
 struct LinearTracker {
     integ: Integrator,
     st: State,
-    shapes: Vec<[Vec<f64>; 2]>,
+    /// Per support, the lift and drag shape rows at the node: first
+    /// non-zero mode and the non-zero stretch.
+    shapes: Vec<[(usize, Vec<f64>); 2]>,
     /// Per support: sum y, sum z, sum y^2, sum z^2.
     sums: Vec<[f64; 4]>,
     count: u64,
@@ -442,7 +483,7 @@ impl LinearTracker {
                         .map(|i| prep.basis.shapes[(dof_index(s.node, d), i)])
                         .collect::<Vec<f64>>()
                 };
-                [row(Dof::Uy), row(Dof::Uz)]
+                [trim(row(Dof::Uy)), trim(row(Dof::Uz))]
             })
             .collect::<Vec<_>>();
         LinearTracker {
@@ -464,8 +505,9 @@ impl LinearTracker {
         if k > self.first_analysed {
             self.count += 1;
             for (s, sh) in self.sums.iter_mut().zip(&self.shapes) {
-                let y = crate::integrator::dot(&sh[0], &self.st.q);
-                let z = crate::integrator::dot(&sh[1], &self.st.q);
+                let q = &self.st.q;
+                let y = crate::integrator::dot(&sh[0].1, &q[sh[0].0..]);
+                let z = crate::integrator::dot(&sh[1].1, &q[sh[1].0..]);
                 s[0] += y;
                 s[1] += z;
                 s[2] += y * y;

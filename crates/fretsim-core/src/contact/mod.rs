@@ -294,8 +294,11 @@ impl SupportContact {
     pub fn evaluate(&mut self, u: &[f64], v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
         let nd = self.n_dofs();
         f[..nd].iter_mut().for_each(|x| *x = 0.0);
+        // a slot counts only with a positive normal force: clearing that (and
+        // the stored energy, summed over all slots) resets it
         for o in &mut self.outputs {
-            *o = SlotOutput::default();
+            o.normal_n = 0.0;
+            o.energy_j = 0.0;
         }
         self.candidates.clear();
         let n_surf = n_surfaces(&self.geometry);
@@ -478,16 +481,23 @@ impl SupportContact {
             let side = self.sides[si];
             let o0 = side.node0 * DOF_PER_NODE;
             let o1 = o0 + DOF_PER_NODE;
-            // lateral displacement at the support edge, for the drilled hole's normal
-            let h = crate::shape::hermite(side.xi_edge, side.le);
-            let lat = |d: Dof, sl: Dof| {
-                h[0] * u[o0 + d as usize]
-                    + h[1] * u[o0 + sl as usize]
-                    + h[2] * u[o1 + d as usize]
-                    + h[3] * u[o1 + sl as usize]
-            };
-            let Some((n, c)) = self.surface(s, lat(Dof::Uy, Dof::Sy), lat(Dof::Uz, Dof::Sz)) else {
-                continue;
+            let (n, c) = match &self.geometry {
+                SupportGeometry::Bars(_) => self.bar_frames[s],
+                SupportGeometry::DrilledHole { .. } => {
+                    // the normal follows the lateral displacement at the
+                    // support edge of this side
+                    let h = crate::shape::hermite(side.xi_edge, side.le);
+                    let lat = |d: Dof, sl: Dof| {
+                        h[0] * u[o0 + d as usize]
+                            + h[1] * u[o0 + sl as usize]
+                            + h[2] * u[o1 + d as usize]
+                            + h[3] * u[o1 + sl as usize]
+                    };
+                    match self.surface(s, lat(Dof::Uy, Dof::Sy), lat(Dof::Uz, Dof::Sz)) {
+                        Some(frame) => frame,
+                        None => continue,
+                    }
+                }
             };
             // the displacement along n is a cubic on the element whose
             // Bezier control points bound it: below the clearance, neither

@@ -16,6 +16,27 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Print to stdout; a closed pipe (`fretsim modes CASE | head`) ends the
+/// program quietly instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = write!(std::io::stdout().lock(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("error: cannot write to stdout: {e}");
+            std::process::exit(2);
+        }
+    }};
+}
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        out!($($arg)*);
+        out!("\n");
+    }};
+}
+
 #[derive(Parser)]
 #[command(
     name = "fretsim",
@@ -109,7 +130,7 @@ fn load(path: &Path) -> Result<fretsim_io::LoadedCase> {
 
 fn check(path: &Path) -> Result<()> {
     let loaded = load(path)?;
-    print!("{}", loaded.resolved.to_toml());
+    out!("{}", loaded.resolved.to_toml());
     Ok(())
 }
 
@@ -150,7 +171,7 @@ fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&
                 })
             })
             .collect();
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({ "modes": modes }))?
         );
@@ -160,13 +181,17 @@ fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&
             Some(SupportsAs::Pinned) => "supports pinned",
             Some(SupportsAs::Clamped) => "supports clamped",
         };
-        println!("{} modes of {} ({what})", basis.n_modes(), case.name);
-        println!(
+        outln!("{} modes of {} ({what})", basis.n_modes(), case.name);
+        outln!(
             "{:>4} {:>12} {:>8} {:>14} {:>10}",
-            "n", "f [Hz]", "plane", "m_peak [kg]", "J"
+            "n",
+            "f [Hz]",
+            "plane",
+            "m_peak [kg]",
+            "J"
         );
         for (i, j) in ja.iter().enumerate() {
-            println!(
+            outln!(
                 "{:>4} {:>12.3} {:>8} {:>14.5e} {:>10.5}",
                 i + 1,
                 basis.frequencies_hz[i],
@@ -175,9 +200,10 @@ fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&
                 j
             );
         }
-        println!(
+        outln!(
             "residual {:.2e}, |Phi^T M Phi - I| {:.2e}",
-            basis.max_residual, basis.max_orthonormality_error
+            basis.max_residual,
+            basis.max_orthonormality_error
         );
     }
     Ok(())
@@ -266,7 +292,7 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
 fn print_table(case: &Case, r: &SimulationResult, out: &Path) {
     let s = &r.solver;
     let sim_t = s.steps as f64 * s.dt_s;
-    println!(
+    outln!(
         "{}: {} steps of {:.3e} s, {} modes, {:.2} iterations/step (max {}, capped {}), {:.2} s wall ({:.2} simulated s per wall s, {:.0} ns/step)",
         case.name,
         s.steps,
@@ -279,7 +305,7 @@ fn print_table(case: &Case, r: &SimulationResult, out: &Path) {
         sim_t / s.wall_s.max(1e-12),
         s.wall_s / s.steps.max(1) as f64 * 1e9
     );
-    println!(
+    outln!(
         "energy: input {:.4e} W, dissipated {:.4e} W, residual {:.1e}; W_tur {:.4e} W, F_tur {:.4e} N/m",
         r.energy.input_power_w,
         r.energy.dissipated_power_w,
@@ -287,12 +313,20 @@ fn print_table(case: &Case, r: &SimulationResult, out: &Path) {
         r.forcing.w_tur_w,
         r.forcing.f_tur_n_per_m
     );
-    println!(
+    outln!(
         "{:<12} {:<8} {:>10} {:>8} {:>11} {:>9} {:>11} {:>9} {:>9}",
-        "support", "type", "d_rsi[m]", "Cr/drsi", "Frms[N]", "ratio", "W_N[W]", "imp/s", "f_pk[Hz]"
+        "support",
+        "type",
+        "d_rsi[m]",
+        "Cr/drsi",
+        "Frms[N]",
+        "ratio",
+        "W_N[W]",
+        "imp/s",
+        "f_pk[Hz]"
     );
     for sp in &r.supports {
-        println!(
+        outln!(
             "{:<12} {:<8} {:>10.3e} {:>8.3} {:>11.4e} {:>9.4} {:>11.4e} {:>9.1} {:>9.1}",
             sp.name,
             "total",
@@ -305,11 +339,18 @@ fn print_table(case: &Case, r: &SimulationResult, out: &Path) {
             sp.psd_peak_hz.unwrap_or(0.0)
         );
         for (t, ts) in &sp.by_type {
-            println!(
+            outln!(
                 "{:<12} {:<8} {:>10} {:>8} {:>11.4e} {:>9.4} {:>11.4e} {:>9.1}",
-                "", t, "", "", ts.rms_impact_force_n, ts.contact_ratio, ts.normal_work_rate_w, ts.impacts_per_s
+                "",
+                t,
+                "",
+                "",
+                ts.rms_impact_force_n,
+                ts.contact_ratio,
+                ts.normal_work_rate_w,
+                ts.impacts_per_s
             );
         }
     }
-    println!("results in {}", out.display());
+    outln!("results in {}", out.display());
 }

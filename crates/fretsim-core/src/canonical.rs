@@ -16,15 +16,21 @@ pub const HWD05_E_PA: f64 = 106e9;
 /// Equivalent mass per unit length of the HWD05 tube (kg/m).
 pub const HWD05_MASS_KG_PER_M: f64 = 0.32;
 
-/// The HWD05 cantilever (Sect. 3.1): 0.617 m, 30 elements, clamped at x = 0.
-pub fn hwd05_cantilever() -> Tube {
-    let mut t = Tube::uniform(
-        0.617,
+/// A uniform tube of the HWD05 section and material, 30 elements, no
+/// constraints.
+fn hwd05_tube(length_m: f64) -> Tube {
+    Tube::uniform(
+        length_m,
         30,
         Section::circular_tube(HWD05_OD_M, HWD05_WALL_M),
         HWD05_E_PA,
         HWD05_MASS_KG_PER_M,
-    );
+    )
+}
+
+/// The HWD05 cantilever (Sect. 3.1): 0.617 m, 30 elements, clamped at x = 0.
+pub fn hwd05_cantilever() -> Tube {
+    let mut t = hwd05_tube(0.617);
     t.constraints[0] = NodeConstraint::CLAMPED;
     t
 }
@@ -36,16 +42,30 @@ pub const HWD05_CANTILEVER_SUPPORT_NODE: usize = 29;
 /// The HWD05 two-span tube (Sect. 3.2): 1.19 m, 30 elements, clamped at both
 /// ends; mid span is node 15.
 pub fn hwd05_two_span() -> Tube {
-    let mut t = Tube::uniform(
-        1.19,
-        30,
-        Section::circular_tube(HWD05_OD_M, HWD05_WALL_M),
-        HWD05_E_PA,
-        HWD05_MASS_KG_PER_M,
-    );
+    let mut t = hwd05_tube(1.19);
     t.constraints[0] = NodeConstraint::CLAMPED;
     t.constraints[30] = NodeConstraint::CLAMPED;
     t
+}
+
+/// A single free node with unit properties and no diameter: the carrier of
+/// point-contact tests on hand-built modal systems (a rubbing mass, a
+/// bouncing oscillator), where only the node and its contact matter.
+pub fn single_node() -> Tube {
+    Tube {
+        node_x_m: vec![0.0],
+        section: Section {
+            outer_diameter_m: 0.0,
+            area_m2: 1.0,
+            second_moment_m4: 1.0,
+            torsion_constant_m4: 1.0,
+        },
+        youngs_modulus_pa: 1.0,
+        poisson_ratio: 0.3,
+        mass_per_length_kg_per_m: 1.0,
+        torsional_inertia_kg_m: 1.0,
+        constraints: vec![NodeConstraint::FREE],
+    }
 }
 
 /// The paper's air flow: 1.18 kg/m^3 at 8 m/s on the tube diameter.

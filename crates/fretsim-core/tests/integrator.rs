@@ -5,25 +5,7 @@
 use fretsim_core::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
 use fretsim_core::contact::SupportContact;
 use fretsim_core::integrator::{Integrator, ModalSystem};
-use fretsim_core::tube::{NodeConstraint, Section, Tube};
 use std::f64::consts::PI;
-
-fn one_node_tube() -> Tube {
-    Tube {
-        node_x_m: vec![0.0],
-        section: Section {
-            outer_diameter_m: 0.0,
-            area_m2: 1.0,
-            second_moment_m4: 1.0,
-            torsion_constant_m4: 1.0,
-        },
-        youngs_modulus_pa: 1.0,
-        poisson_ratio: 0.3,
-        mass_per_length_kg_per_m: 1.0,
-        torsional_inertia_kg_m: 1.0,
-        constraints: vec![NodeConstraint::FREE],
-    }
-}
 
 fn free_system(omega: Vec<f64>, zeta: Vec<f64>) -> ModalSystem {
     ModalSystem {
@@ -117,7 +99,7 @@ fn bounce(m: f64, k: f64, alpha: f64, v0: f64, dt: f64) -> (f64, f64) {
         damping_alpha_s_per_m: alpha,
         friction: Friction::None,
     };
-    let mut supports = vec![SupportContact::new(&one_node_tube(), &support)];
+    let mut supports = vec![SupportContact::new(&fretsim_core::canonical::single_node(), &support)];
     // one rigid-body mode moving uy; mass-normalised shape 1/sqrt(m)
     let mut shapes = vec![0.0; 6];
     shapes[1] = 1.0 / m.sqrt();

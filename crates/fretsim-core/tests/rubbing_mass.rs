@@ -8,27 +8,9 @@
 use fretsim_core::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
 use fretsim_core::contact::SupportContact;
 use fretsim_core::integrator::{Integrator, ModalSystem};
-use fretsim_core::tube::{NodeConstraint, Section, Tube};
 
 const K: f64 = 1.0e7; // contact stiffness, N/m
 const FN: f64 = 10.0; // normal force, N
-
-fn one_node_tube() -> Tube {
-    Tube {
-        node_x_m: vec![0.0],
-        section: Section {
-            outer_diameter_m: 0.0,
-            area_m2: 1.0,
-            second_moment_m4: 1.0,
-            torsion_constant_m4: 1.0,
-        },
-        youngs_modulus_pa: 1.0,
-        poisson_ratio: 0.3,
-        mass_per_length_kg_per_m: 1.0,
-        torsional_inertia_kg_m: 1.0,
-        constraints: vec![NodeConstraint::FREE],
-    }
-}
 
 /// Normal work rate (W) and friction power (W) over 4-12 s.
 fn rubbing_mass(friction: Friction, a: f64, dt: f64) -> (f64, f64) {
@@ -44,7 +26,7 @@ fn rubbing_mass(friction: Friction, a: f64, dt: f64) -> (f64, f64) {
         damping_alpha_s_per_m: 0.0,
         friction,
     };
-    let mut supports = vec![SupportContact::new(&one_node_tube(), &support)];
+    let mut supports = vec![SupportContact::new(&fretsim_core::canonical::single_node(), &support)];
     // contact DOFs ux, uy, uz, rx, sy, sz; mode 0 moves uy, mode 1 moves uz
     let mut shapes = vec![0.0; 12];
     shapes[2] = 1.0; // uy, mode 0

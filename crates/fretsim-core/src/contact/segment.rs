@@ -746,15 +746,14 @@ const fn poly_psi_n() -> [[[i64; 5]; 4]; 2] {
 
 /// Antiderivative tables: `A[..][m]` is the coefficient of xi^(m+1) in
 /// int_0^xi of the product (integer coefficient / (m + 1)).
-const A_NN: [[[f64; 7]; 4]; 4] = {
-    let p = poly_nn();
-    let mut a = [[[0.0; 7]; 4]; 4];
+const fn antiderivative<const I: usize, const J: usize, const M: usize>(p: [[[i64; M]; J]; I]) -> [[[f64; M]; J]; I] {
+    let mut a = [[[0.0; M]; J]; I];
     let mut i = 0;
-    while i < 4 {
+    while i < I {
         let mut j = 0;
-        while j < 4 {
+        while j < J {
             let mut m = 0;
-            while m < 7 {
+            while m < M {
                 a[i][j][m] = p[i][j][m] as f64 / (m + 1) as f64;
                 m += 1;
             }
@@ -763,45 +762,11 @@ const A_NN: [[[f64; 7]; 4]; 4] = {
         i += 1;
     }
     a
-};
+}
 
-const A_N_DN: [[[f64; 6]; 4]; 4] = {
-    let p = poly_n_dn();
-    let mut a = [[[0.0; 6]; 4]; 4];
-    let mut i = 0;
-    while i < 4 {
-        let mut j = 0;
-        while j < 4 {
-            let mut m = 0;
-            while m < 6 {
-                a[i][j][m] = p[i][j][m] as f64 / (m + 1) as f64;
-                m += 1;
-            }
-            j += 1;
-        }
-        i += 1;
-    }
-    a
-};
-
-const A_PSI_N: [[[f64; 5]; 4]; 2] = {
-    let p = poly_psi_n();
-    let mut a = [[[0.0; 5]; 4]; 2];
-    let mut i = 0;
-    while i < 2 {
-        let mut j = 0;
-        while j < 4 {
-            let mut m = 0;
-            while m < 5 {
-                a[i][j][m] = p[i][j][m] as f64 / (m + 1) as f64;
-                m += 1;
-            }
-            j += 1;
-        }
-        i += 1;
-    }
-    a
-};
+const A_NN: [[[f64; 7]; 4]; 4] = antiderivative(poly_nn());
+const A_N_DN: [[[f64; 6]; 4]; 4] = antiderivative(poly_n_dn());
+const A_PSI_N: [[[f64; 5]; 4]; 2] = antiderivative(poly_psi_n());
 
 const A_N: [[f64; 4]; 4] = {
     let mut a = [[0.0; 4]; 4];

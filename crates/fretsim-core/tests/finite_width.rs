@@ -4,7 +4,7 @@
 //! not of converged statistics.
 
 use fretsim_core::canonical;
-use fretsim_core::case::{Case, ContactModel, Friction, SupportGeometry};
+use fretsim_core::case::{Bar, Case, ContactModel, ForcingSource, Friction, SupportGeometry};
 use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
 
 const KG: f64 = 2e8;
@@ -103,21 +103,50 @@ fn zero_clearance_gives_segment_contact_only() {
 
 #[test]
 fn gap_stiffness_has_a_weak_effect_on_the_impact_force() {
-    // the edge spring is kept matched to the segment stiffness of half the
-    // width (K_spr = K_g w / 2): with K_spr held fixed, a stiffer K_g makes
-    // the edge-to-segment switch a force jump and the sensitivity is 20-35 %
-    let f = |kg: f64| {
-        let mut c = cantilever(width(0.015, kg), 0.5, 2.0);
-        c.supports[0].contact_stiffness_n_per_m = kg * 0.0075;
-        run(&c).supports[0].total.rms_impact_force_n
+    // the paper's set-up: a rhomboid lattice (bar normals at 30, 150, 210
+    // and 330 degrees) with the static drag of Cd = 1 pressing the tube onto
+    // the two downstream bars, C/d_rsi = 0.2, the edge spring at its default;
+    // HWD05 report +3.7 % for K_g 1e8 -> 5e8 N/m^2 (measured here: +4.7 to
+    // +5.2 % over four seeds of 2 s records). A flat-bar pair without static drag is an
+    // impact-dominated regime where the r.m.s. force grows with stiffness
+    // (+2 to +30 % between seeds there).
+    let f = |kg: f64, seed: u64| {
+        let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
+        let bars = [30.0f64, 150.0, 210.0, 330.0]
+            .iter()
+            .map(|a| Bar {
+                normal_angle_rad: a.to_radians(),
+                clearance_m: 0.0,
+            })
+            .collect();
+        let mut sup = canonical::support(node, SupportGeometry::Bars(bars), width(0.015, kg));
+        sup.friction = Friction::ForceBalance {
+            mu_static: 0.1,
+            mu_dynamic: 0.1,
+            v0_m_per_s: 1e-4,
+        };
+        let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, 1.5, seed);
+        case.solver.transient_s = 0.3;
+        let flow = canonical::hwd05_flow();
+        if let ForcingSource::Turbulence {
+            static_drag_n_per_m, ..
+        } = &mut case.excitation.source
+        {
+            // 0.5 rho U^2 D Cd with Cd = 1
+            *static_drag_n_per_m = 0.5 * flow.density_kg_per_m3 * flow.velocity_m_per_s.powi(2) * flow.diameter_m;
+        }
+        set_clearance_ratio(&mut case, 0.2);
+        run(&case).supports[0].total.rms_impact_force_n
     };
-    let (a, b) = (f(1e8), f(5e8));
-    let rel = (b - a).abs() / a;
-    eprintln!(
-        "K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:.1} %)",
-        rel * 100.0
-    );
-    assert!(rel < 0.10);
+    for seed in [11, 12] {
+        let (a, b) = (f(1e8, seed), f(5e8, seed));
+        let rel = (b - a).abs() / a;
+        eprintln!(
+            "seed {seed}: K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:.1} %)",
+            rel * 100.0
+        );
+        assert!(a > 0.0 && rel < 0.10, "seed {seed}: {a} -> {b}");
+    }
 }
 
 #[test]

@@ -85,7 +85,7 @@ use std::f64::consts::{PI, TAU};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use realfft::num_complex::Complex;
-use realfft::RealFftPlanner;
+pub use realfft::RealFftPlanner;
 
 use crate::case::{FlowConditions, Spectrum};
 
@@ -586,6 +586,32 @@ pub fn synthesise(
     seed: u64,
     stream: u64,
 ) -> Result<SynthesisedRecord, ExcitationError> {
+    synthesise_with(
+        &mut RealFftPlanner::new(),
+        spectrum,
+        flow,
+        n_samples,
+        dt_s,
+        max_frequency_hz,
+        seed,
+        stream,
+    )
+}
+
+/// [`synthesise`] with the FFT plans of `planner`, which keeps them: records
+/// of one length synthesised with one planner share the plan (planning a
+/// long inverse FFT costs about as much as running it).
+#[allow(clippy::too_many_arguments)]
+pub fn synthesise_with(
+    planner: &mut RealFftPlanner<f64>,
+    spectrum: &Spectrum,
+    flow: &FlowConditions,
+    n_samples: usize,
+    dt_s: f64,
+    max_frequency_hz: f64,
+    seed: u64,
+    stream: u64,
+) -> Result<SynthesisedRecord, ExcitationError> {
     if n_samples < 4 {
         return Err(ExcitationError::TooFewSamples { n: n_samples });
     }
@@ -616,7 +642,6 @@ pub fn synthesise(
         });
     }
 
-    let mut planner = RealFftPlanner::<f64>::new();
     let c2r = planner.plan_fft_inverse(n);
     let mut spec = c2r.make_input_vec();
     let mut rng = ChaCha20Rng::seed_from_u64(seed);

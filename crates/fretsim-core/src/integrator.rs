@@ -25,7 +25,34 @@
 //! coordinates are updated once per step in O(n_modes n_c). Only the
 //! contact DOFs are reconstructed inside the loop.
 
+//!
+//! ## Implementation
+//! The external modal force is a sum of load patterns times scalar load
+//! histories, `Q_i(t) = sum_k g_k,i L_k(t)` (for the tube: the lift and drag
+//! participations times the lift and drag line loads), so a step needs the
+//! scalars `L_k(t_{n+1})` only. The modes are stored in chunks of
+//! [`LANES`] (the mode count padded with inert modes), with each chunk's
+//! coefficients side by side, and a step makes two passes over them: the
+//! prediction and, after the pseudo-force loop, the update with the modal
+//! contact force and the energy terms. The shape rows of the contact DOFs
+//! are stored per band (a run of chunks over which the same rows are
+//! non-zero: with the modes grouped by plane, a plane), so reconstruction
+//! and projection touch only non-zero shapes. The passes are written once
+//! over four-lane values and compiled twice, with 256-bit AVX registers and
+//! with plain arrays for any processor; the AVX version runs where the
+//! processor has AVX (checked at run time). Both evaluate the same
+//! expressions lane by lane in the same order, without fused multiply-adds,
+//! so they give identical numbers.
+
 use crate::contact::SupportContact;
+
+/// Modes per chunk of the modal kernels.
+pub const LANES: usize = 4;
+
+/// Largest number of load patterns of a [`ModalSystem`].
+pub const MAX_LOAD_PATTERNS: usize = 2;
+
+type V = [f64; LANES];
 
 /// Modal model seen by the integrator.
 #[derive(Debug, Clone)]
@@ -38,6 +65,11 @@ pub struct ModalSystem {
     pub contact_shapes: Vec<f64>,
     /// Number of contact DOFs.
     pub n_contact_dofs: usize,
+    /// Modal load patterns `g_k` (each `n_modes` long, at most
+    /// [`MAX_LOAD_PATTERNS`]): the modal external force is
+    /// `Q_i(t) = sum_k g_k,i L_k(t)`, with the scalars `L_k` given to each
+    /// step.
+    pub load_patterns: Vec<Vec<f64>>,
 }
 
 impl ModalSystem {
@@ -54,9 +86,10 @@ pub struct State {
     pub step: u64,
     /// Time (s).
     pub time_s: f64,
-    /// Modal displacements.
+    /// Modal displacements, in mode order, followed by zeros up to a
+    /// multiple of [`LANES`].
     pub q: Vec<f64>,
-    /// Modal velocities.
+    /// Modal velocities, laid out as `q`.
     pub qd: Vec<f64>,
     /// Contact DOF displacements.
     pub u_c: Vec<f64>,
@@ -64,9 +97,9 @@ pub struct State {
     pub v_c: Vec<f64>,
     /// Converged contact forces.
     pub f_c: Vec<f64>,
-    /// Modal external force at this time.
-    pub p_ext: Vec<f64>,
-    /// Modal contact force at this time (`phi_c^T f_c`).
+    /// Load scalars `L_k` at this time.
+    pub loads: [f64; MAX_LOAD_PATTERNS],
+    /// Modal contact force at this time (`phi_c^T f_c`), laid out as `q`.
     pub p_contact: Vec<f64>,
 }
 
@@ -126,18 +159,463 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
+/// Per-chunk coefficients of the trapezoidal step
+/// `y_{n+1} = T y_n + h s`, with the damping `2 zeta omega` and the load
+/// patterns.
+#[derive(Debug, Clone, Copy, Default)]
+struct ModeChunk {
+    t11: V,
+    t12: V,
+    t21: V,
+    t22: V,
+    h1: V,
+    h2: V,
+    damping: V,
+    g: [V; MAX_LOAD_PATTERNS],
+}
+
+/// Shape rows of some DOFs over a run of chunks `lo..hi` where exactly
+/// these rows are non-zero.
+#[derive(Debug, Clone)]
+struct Band {
+    lo: usize,
+    hi: usize,
+    rows: Vec<usize>,
+    /// `phi[r * (hi - lo) + (chunk - lo)]`.
+    phi: Vec<V>,
+}
+
+fn n_chunks(n_modes: usize) -> usize {
+    n_modes.div_ceil(LANES)
+}
+
+/// Trapezoidal coefficients per mode, chunked; returns also `h1` per mode.
+fn mode_chunks(omega: &[f64], zeta: &[f64], patterns: &[Vec<f64>], dt: f64) -> (Vec<ModeChunk>, Vec<f64>) {
+    assert!(
+        patterns.len() <= MAX_LOAD_PATTERNS,
+        "at most {MAX_LOAD_PATTERNS} load patterns"
+    );
+    let nm = omega.len();
+    let mut chunks = vec![ModeChunk::default(); n_chunks(nm)];
+    let mut h1s = vec![0.0; nm];
+    for i in 0..nm {
+        let w2 = omega[i] * omega[i];
+        let c = 2.0 * zeta[i] * omega[i];
+        let hd = 0.5 * dt;
+        // M = I - dt/2 F = [[1, -hd], [hd w2, 1 + hd c]], P = I + dt/2 F
+        let det = (1.0 + hd * c) + hd * hd * w2;
+        let (m11, m12, m21, m22) = ((1.0 + hd * c) / det, hd / det, -hd * w2 / det, 1.0 / det);
+        let (p11, p12, p21, p22) = (1.0, hd, -hd * w2, 1.0 - hd * c);
+        let k = &mut chunks[i / LANES];
+        let l = i % LANES;
+        k.t11[l] = m11 * p11 + m12 * p21;
+        k.t12[l] = m11 * p12 + m12 * p22;
+        k.t21[l] = m21 * p11 + m22 * p21;
+        k.t22[l] = m21 * p12 + m22 * p22;
+        k.h1[l] = m12 * hd;
+        k.h2[l] = m22 * hd;
+        k.damping[l] = c;
+        for (p, g) in patterns.iter().enumerate() {
+            k.g[p][l] = g[i];
+        }
+        h1s[i] = m12 * hd;
+    }
+    (chunks, h1s)
+}
+
+/// Bands of the rows of `shapes` (row major, `n_rows x n_modes`).
+fn bands(shapes: &[f64], n_rows: usize, n_modes: usize) -> Vec<Band> {
+    let nch = n_chunks(n_modes);
+    let value = |r: usize, i: usize| if i < n_modes { shapes[r * n_modes + i] } else { 0.0 };
+    let rows_of = |ch: usize| -> Vec<usize> {
+        (0..n_rows)
+            .filter(|&r| (0..LANES).any(|l| value(r, ch * LANES + l) != 0.0))
+            .collect()
+    };
+    let mut out: Vec<Band> = Vec::new();
+    let mut ch = 0;
+    while ch < nch {
+        let rows = rows_of(ch);
+        let mut hi = ch + 1;
+        while hi < nch && rows_of(hi) == rows {
+            hi += 1;
+        }
+        if !rows.is_empty() {
+            let len = hi - ch;
+            let mut phi = vec![[0.0; LANES]; rows.len() * len];
+            for (r, &row) in rows.iter().enumerate() {
+                for c in ch..hi {
+                    for (l, p) in phi[r * len + c - ch].iter_mut().enumerate() {
+                        *p = value(row, c * LANES + l);
+                    }
+                }
+            }
+            out.push(Band { lo: ch, hi, rows, phi });
+        }
+        ch = hi;
+    }
+    out
+}
+
+fn pad(v: &[f64], n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; n];
+    out[..v.len()].copy_from_slice(v);
+    out
+}
+
+fn chunks(v: &[f64]) -> &[V] {
+    v.as_chunks::<LANES>().0
+}
+
+fn chunks_mut(v: &mut [f64]) -> &mut [V] {
+    v.as_chunks_mut::<LANES>().0
+}
+
+/// Four-lane arithmetic of the modal kernels. Every implementation computes
+/// each lane with the same IEEE operations (no fused multiply-add), so all
+/// give identical numbers.
+trait Lanes {
+    type F: Copy;
+    fn load(p: &V) -> Self::F;
+    fn store(p: &mut V, x: Self::F);
+    fn splat(x: f64) -> Self::F;
+    fn add(a: Self::F, b: Self::F) -> Self::F;
+    fn sub(a: Self::F, b: Self::F) -> Self::F;
+    fn mul(a: Self::F, b: Self::F) -> Self::F;
+    fn array(x: Self::F) -> V;
+    /// `(x0 + x1) + (x2 + x3)`.
+    #[inline(always)]
+    fn hsum(x: Self::F) -> f64 {
+        let a = Self::array(x);
+        (a[0] + a[1]) + (a[2] + a[3])
+    }
+}
+
+/// Plain arrays: any target.
+struct Portable;
+
+impl Lanes for Portable {
+    type F = V;
+    #[inline(always)]
+    fn load(p: &V) -> V {
+        *p
+    }
+    #[inline(always)]
+    fn store(p: &mut V, x: V) {
+        *p = x;
+    }
+    #[inline(always)]
+    fn splat(x: f64) -> V {
+        [x; LANES]
+    }
+    #[inline(always)]
+    fn add(a: V, b: V) -> V {
+        [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+    }
+    #[inline(always)]
+    fn sub(a: V, b: V) -> V {
+        [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+    }
+    #[inline(always)]
+    fn mul(a: V, b: V) -> V {
+        [a[0] * b[0], a[1] * b[1], a[2] * b[2], a[3] * b[3]]
+    }
+    #[inline(always)]
+    fn array(x: V) -> V {
+        x
+    }
+}
+
+/// 256-bit AVX registers; used only where the processor has AVX (checked at
+/// run time), inside functions compiled with that feature.
+#[cfg(target_arch = "x86_64")]
+struct Avx;
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes for Avx {
+    type F = std::arch::x86_64::__m256d;
+    #[inline(always)]
+    fn load(p: &V) -> Self::F {
+        // SAFETY: only called from `avx` kernels, reached after the run-time
+        // check; `p` is a valid 4 x f64 array (unaligned load)
+        unsafe { std::arch::x86_64::_mm256_loadu_pd(p.as_ptr()) }
+    }
+    #[inline(always)]
+    fn store(p: &mut V, x: Self::F) {
+        // SAFETY: as for `load`
+        unsafe { std::arch::x86_64::_mm256_storeu_pd(p.as_mut_ptr(), x) }
+    }
+    #[inline(always)]
+    fn splat(x: f64) -> Self::F {
+        // SAFETY: as for `load`
+        unsafe { std::arch::x86_64::_mm256_set1_pd(x) }
+    }
+    #[inline(always)]
+    fn add(a: Self::F, b: Self::F) -> Self::F {
+        // SAFETY: as for `load`
+        unsafe { std::arch::x86_64::_mm256_add_pd(a, b) }
+    }
+    #[inline(always)]
+    fn sub(a: Self::F, b: Self::F) -> Self::F {
+        // SAFETY: as for `load`
+        unsafe { std::arch::x86_64::_mm256_sub_pd(a, b) }
+    }
+    #[inline(always)]
+    fn mul(a: Self::F, b: Self::F) -> Self::F {
+        // SAFETY: as for `load`
+        unsafe { std::arch::x86_64::_mm256_mul_pd(a, b) }
+    }
+    #[inline(always)]
+    fn array(x: Self::F) -> V {
+        let mut out = [0.0; LANES];
+        // SAFETY: as for `load`
+        unsafe { std::arch::x86_64::_mm256_storeu_pd(out.as_mut_ptr(), x) };
+        out
+    }
+}
+
+/// Whether the AVX kernels may run on this processor.
+fn use_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        static AVX: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        *AVX.get_or_init(|| std::arch::is_x86_feature_detected!("avx"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Define `$name` running the generic kernel `$generic` with AVX when the
+/// processor has it and with plain arrays otherwise.
+macro_rules! dispatch {
+    ($name:ident, $avx:ident, $generic:ident, ($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx")]
+        #[allow(clippy::too_many_arguments)]
+        fn $avx($($arg: $ty),*) -> $ret {
+            $generic::<Avx>($($arg),*)
+        }
+        #[allow(clippy::too_many_arguments)]
+        fn $name($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            if use_avx() {
+                // SAFETY: the processor has AVX (checked at run time)
+                return unsafe { $avx($($arg),*) };
+            }
+            $generic::<Portable>($($arg),*)
+        }
+    };
+}
+
+/// The modal external force sum `sum_k g_k L_k` of a chunk.
+#[inline(always)]
+fn load<S: Lanes>(k: &ModeChunk, l: [S::F; MAX_LOAD_PATTERNS]) -> S::F {
+    S::add(S::mul(S::load(&k.g[0]), l[0]), S::mul(S::load(&k.g[1]), l[1]))
+}
+
+/// `y* = T y + h (sum_k g_k (L_k,n + L_k,n+1) + p_c,n)`.
+#[inline(always)]
+fn predict_generic<S: Lanes>(
+    coef: &[ModeChunk],
+    q: &[V],
+    qd: &[V],
+    pc: &[V],
+    lsum: [f64; MAX_LOAD_PATTERNS],
+    qs: &mut [V],
+    qds: &mut [V],
+) {
+    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
+    for (((((k, q), qd), pc), qs), qds) in coef.iter().zip(q).zip(qd).zip(pc).zip(qs).zip(qds) {
+        let s = S::add(load::<S>(k, l), S::load(pc));
+        let (q, qd) = (S::load(q), S::load(qd));
+        let x = S::add(
+            S::add(S::mul(S::load(&k.t11), q), S::mul(S::load(&k.t12), qd)),
+            S::mul(S::load(&k.h1), s),
+        );
+        let v = S::add(
+            S::add(S::mul(S::load(&k.t21), q), S::mul(S::load(&k.t22), qd)),
+            S::mul(S::load(&k.h2), s),
+        );
+        S::store(qs, x);
+        S::store(qds, v);
+    }
+}
+
+dispatch!(predict_pass, predict_avx, predict_generic,
+    (coef: &[ModeChunk], q: &[V], qd: &[V], pc: &[V], lsum: [f64; MAX_LOAD_PATTERNS], qs: &mut [V], qds: &mut [V]) -> ());
+
+/// `out[row] = phi_row . x` for every row of the bands (rows in no band
+/// are left alone).
+#[inline(always)]
+fn reconstruct_generic<S: Lanes>(bands: &[Band], x: &[V], out: &mut [f64]) {
+    for b in bands {
+        for &row in &b.rows {
+            out[row] = 0.0;
+        }
+    }
+    for b in bands {
+        let len = b.hi - b.lo;
+        let xs = &x[b.lo..b.hi];
+        for (r, &row) in b.rows.iter().enumerate() {
+            let mut acc = S::splat(0.0);
+            for (p, x) in b.phi[r * len..(r + 1) * len].iter().zip(xs) {
+                acc = S::add(acc, S::mul(S::load(p), S::load(x)));
+            }
+            out[row] += S::hsum(acc);
+        }
+    }
+}
+
+dispatch!(reconstruct, reconstruct_avx, reconstruct_generic, (bands: &[Band], x: &[V], out: &mut [f64]) -> ());
+
+/// Modal contact force `p_c = phi_c^T f` on the chunks of the bands
+/// (zero elsewhere, as initialised).
+#[inline(always)]
+fn project_generic<S: Lanes>(bands: &[Band], f: &[f64], pc: &mut [V]) {
+    for b in bands {
+        let len = b.hi - b.lo;
+        for (c, p) in pc[b.lo..b.hi].iter_mut().enumerate() {
+            let mut acc = S::splat(0.0);
+            for (r, &row) in b.rows.iter().enumerate() {
+                acc = S::add(acc, S::mul(S::load(&b.phi[r * len + c]), S::splat(f[row])));
+            }
+            S::store(p, acc);
+        }
+    }
+}
+
+dispatch!(project_bands, project_avx, project_generic, (bands: &[Band], f: &[f64], pc: &mut [V]) -> ());
+
+/// Energy partial sums of a step, `[g_0 . dq, g_1 . dq, c (qd_n + qd_n+1) . dq]`.
+#[inline(always)]
+fn energy_terms<S: Lanes>(k: &ModeChunk, dq: S::F, qd_sum: S::F, acc: &mut [S::F; 3]) {
+    acc[0] = S::add(acc[0], S::mul(S::load(&k.g[0]), dq));
+    acc[1] = S::add(acc[1], S::mul(S::load(&k.g[1]), dq));
+    acc[2] = S::add(acc[2], S::mul(S::mul(S::load(&k.damping), qd_sum), dq));
+}
+
+/// `y = y* + h p_c`; returns the energy partial sums (zeros unless `E`).
+#[inline(always)]
+fn finish_generic<S: Lanes, const E: bool>(
+    coef: &[ModeChunk],
+    qs: &[V],
+    qds: &[V],
+    pc: &[V],
+    q: &mut [V],
+    qd: &mut [V],
+) -> [f64; 3] {
+    let mut acc = [S::splat(0.0); 3];
+    for (((((k, qs), qds), pc), q), qd) in coef.iter().zip(qs).zip(qds).zip(pc).zip(q).zip(qd) {
+        let p = S::load(pc);
+        let qn = S::add(S::load(qs), S::mul(S::load(&k.h1), p));
+        let qdn = S::add(S::load(qds), S::mul(S::load(&k.h2), p));
+        if E {
+            let dq = S::sub(qn, S::load(q));
+            energy_terms::<S>(k, dq, S::add(qdn, S::load(qd)), &mut acc);
+        }
+        S::store(q, qn);
+        S::store(qd, qdn);
+    }
+    [S::hsum(acc[0]), S::hsum(acc[1]), S::hsum(acc[2])]
+}
+
+/// Projection of the converged contact force and the modal update.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn update_generic<S: Lanes>(
+    coef: &[ModeChunk],
+    bands: &[Band],
+    f: &[f64],
+    qs: &[V],
+    qds: &[V],
+    pc: &mut [V],
+    q: &mut [V],
+    qd: &mut [V],
+    energy: bool,
+) -> [f64; 3] {
+    project_generic::<S>(bands, f, pc);
+    if energy {
+        finish_generic::<S, true>(coef, qs, qds, pc, q, qd)
+    } else {
+        finish_generic::<S, false>(coef, qs, qds, pc, q, qd)
+    }
+}
+
+dispatch!(update_pass, update_avx, update_generic,
+    (coef: &[ModeChunk], bands: &[Band], f: &[f64], qs: &[V], qds: &[V], pc: &mut [V], q: &mut [V], qd: &mut [V], energy: bool) -> [f64; 3]);
+
+/// In-place linear step `y = T y + h sum_k g_k (L_k,n + L_k,n+1)`, with the
+/// energy partial sums of [`finish_generic`] when `E`.
+#[inline(always)]
+fn linear_generic_e<S: Lanes, const E: bool>(
+    coef: &[ModeChunk],
+    lsum: [f64; MAX_LOAD_PATTERNS],
+    q: &mut [V],
+    qd: &mut [V],
+) -> [f64; 3] {
+    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
+    let mut acc = [S::splat(0.0); 3];
+    for ((k, qr), qdr) in coef.iter().zip(q).zip(qd) {
+        let s = load::<S>(k, l);
+        let (q0, qd0) = (S::load(qr), S::load(qdr));
+        let qn = S::add(
+            S::add(S::mul(S::load(&k.t11), q0), S::mul(S::load(&k.t12), qd0)),
+            S::mul(S::load(&k.h1), s),
+        );
+        let qdn = S::add(
+            S::add(S::mul(S::load(&k.t21), q0), S::mul(S::load(&k.t22), qd0)),
+            S::mul(S::load(&k.h2), s),
+        );
+        if E {
+            energy_terms::<S>(k, S::sub(qn, q0), S::add(qdn, qd0), &mut acc);
+        }
+        S::store(qr, qn);
+        S::store(qdr, qdn);
+    }
+    [S::hsum(acc[0]), S::hsum(acc[1]), S::hsum(acc[2])]
+}
+
+#[inline(always)]
+fn linear_generic<S: Lanes>(
+    coef: &[ModeChunk],
+    lsum: [f64; MAX_LOAD_PATTERNS],
+    q: &mut [V],
+    qd: &mut [V],
+    energy: bool,
+) -> [f64; 3] {
+    if energy {
+        linear_generic_e::<S, true>(coef, lsum, q, qd)
+    } else {
+        linear_generic_e::<S, false>(coef, lsum, q, qd)
+    }
+}
+
+dispatch!(linear_pass, linear_avx, linear_generic,
+    (coef: &[ModeChunk], lsum: [f64; MAX_LOAD_PATTERNS], q: &mut [V], qd: &mut [V], energy: bool) -> [f64; 3]);
+
+/// Load scalars padded to [`MAX_LOAD_PATTERNS`].
+fn loads_of(l: &[f64]) -> [f64; MAX_LOAD_PATTERNS] {
+    assert!(l.len() <= MAX_LOAD_PATTERNS, "at most {MAX_LOAD_PATTERNS} load scalars");
+    let mut out = [0.0; MAX_LOAD_PATTERNS];
+    out[..l.len()].copy_from_slice(l);
+    out
+}
+
+/// Work of the external force and of modal damping over a step from the
+/// partial sums of the update.
+fn step_energy(sums: [f64; 3], lsum: [f64; MAX_LOAD_PATTERNS]) -> (f64, f64) {
+    (0.5 * (lsum[0] * sums[0] + lsum[1] * sums[1]), 0.5 * sums[2])
+}
+
 /// The modal Newmark pseudo-force integrator.
 pub struct Integrator {
     sys: ModalSystem,
     dt: f64,
-    // per-mode trapezoidal transition y_{n+1} = T y_n + h s
-    t11: Vec<f64>,
-    t12: Vec<f64>,
-    t21: Vec<f64>,
-    t22: Vec<f64>,
-    h1: Vec<f64>,
-    h2: Vec<f64>,
-    damping: Vec<f64>,
+    coef: Vec<ModeChunk>,
+    bands: Vec<Band>,
+    n_pad: usize,
     flex: Vec<f64>,
     /// G restricted to the active DOFs, dense row major.
     flex_act: Vec<f64>,
@@ -145,8 +623,6 @@ pub struct Integrator {
     f_act: Vec<f64>,
     /// Contact DOFs that some retained mode moves (the others stay 0).
     active: Vec<usize>,
-    /// Per contact DOF, the range of modes where its shape is non-zero.
-    ranges: Vec<(usize, usize)>,
     inactive: Vec<usize>,
     tol: f64,
     max_iter: u32,
@@ -166,54 +642,25 @@ pub struct Integrator {
     v_try: Vec<f64>,
     f_old: Vec<f64>,
     f_new: Vec<f64>,
-    dq: Vec<f64>,
-    f_avg: Vec<f64>,
-    d_avg: Vec<f64>,
     offsets: Vec<usize>,
 }
 
 impl Integrator {
     /// New integrator for `sys` with time step `dt` (s), tolerance `eps_F`
     /// and iteration cap. `supports` receive their flexibility blocks.
+    ///
+    /// # Panics
+    /// If `sys` has more than [`MAX_LOAD_PATTERNS`] load patterns, or the
+    /// supports' DOF count differs from `sys.n_contact_dofs`.
     pub fn new(sys: ModalSystem, dt: f64, tol: f64, max_iter: u32, supports: &mut [SupportContact]) -> Integrator {
         let nm = sys.n_modes();
         let nc = sys.n_contact_dofs;
-        let (mut t11, mut t12, mut t21, mut t22, mut h1, mut h2) = (
-            vec![0.0; nm],
-            vec![0.0; nm],
-            vec![0.0; nm],
-            vec![0.0; nm],
-            vec![0.0; nm],
-            vec![0.0; nm],
-        );
-        let damping: Vec<f64> = (0..nm).map(|i| 2.0 * sys.zeta[i] * sys.omega[i]).collect();
-        for i in 0..nm {
-            let w2 = sys.omega[i] * sys.omega[i];
-            let c = damping[i];
-            let hd = 0.5 * dt;
-            // M = I - dt/2 F = [[1, -hd], [hd w2, 1 + hd c]], P = I + dt/2 F
-            let det = (1.0 + hd * c) + hd * hd * w2;
-            let (m11, m12, m21, m22) = ((1.0 + hd * c) / det, hd / det, -hd * w2 / det, 1.0 / det);
-            let (p11, p12, p21, p22) = (1.0, hd, -hd * w2, 1.0 - hd * c);
-            t11[i] = m11 * p11 + m12 * p21;
-            t12[i] = m11 * p12 + m12 * p22;
-            t21[i] = m21 * p11 + m22 * p21;
-            t22[i] = m21 * p12 + m22 * p22;
-            h1[i] = m12 * hd;
-            h2[i] = m22 * hd;
-        }
+        let (coef, h1) = mode_chunks(&sys.omega, &sys.zeta, &sys.load_patterns, dt);
+        let bands = bands(&sys.contact_shapes, nc, nm);
         let active: Vec<usize> = (0..nc)
             .filter(|&c| sys.contact_shapes[c * nm..(c + 1) * nm].iter().any(|&x| x != 0.0))
             .collect();
         let inactive: Vec<usize> = (0..nc).filter(|c| !active.contains(c)).collect();
-        let ranges: Vec<(usize, usize)> = (0..nc)
-            .map(|c| {
-                let row = &sys.contact_shapes[c * nm..(c + 1) * nm];
-                let lo = row.iter().position(|&x| x != 0.0).unwrap_or(0);
-                let hi = row.iter().rposition(|&x| x != 0.0).map_or(0, |i| i + 1);
-                (lo, hi.max(lo))
-            })
-            .collect();
         let mut flex = vec![0.0; nc * nc];
         for &a in &active {
             for &b in &active {
@@ -245,37 +692,30 @@ impl Integrator {
         }
         offsets.push(o);
         assert_eq!(o, nc, "contact DOF count must match the supports");
+        let n_pad = n_chunks(nm) * LANES;
         Integrator {
             dt,
-            t11,
-            t12,
-            t21,
-            t22,
-            h1,
-            h2,
-            damping,
+            coef,
+            bands,
+            n_pad,
             flex,
             f_act: vec![0.0; na],
             flex_act,
             active,
-            ranges,
             inactive,
             tol,
             max_iter: max_iter.max(1),
             stats: IterationStats::default(),
             energy: EnergyTerms::default(),
             track_energy: true,
-            q_star: vec![0.0; nm],
-            qd_star: vec![0.0; nm],
+            q_star: vec![0.0; n_pad],
+            qd_star: vec![0.0; n_pad],
             u_star: vec![0.0; nc],
             v_star: vec![0.0; nc],
             u_try: vec![0.0; nc],
             v_try: vec![0.0; nc],
             f_old: vec![0.0; nc],
             f_new: vec![0.0; nc],
-            dq: vec![0.0; nm],
-            f_avg: vec![0.0; nm],
-            d_avg: vec![0.0; nm],
             offsets,
             sys,
         }
@@ -296,16 +736,16 @@ impl Integrator {
         &self.flex
     }
 
-    /// Initial state: modal displacements `q0`, velocities `qd0`, external
-    /// modal force `p0`; contact forces are evaluated at this state.
+    /// Initial state: modal displacements `q0`, velocities `qd0`, load
+    /// scalars `loads0` (one per load pattern); contact forces are
+    /// evaluated at this state.
     pub fn initial_state(
         &mut self,
         q0: Vec<f64>,
         qd0: Vec<f64>,
-        p0: Vec<f64>,
+        loads0: &[f64],
         supports: &mut [SupportContact],
     ) -> State {
-        let nm = self.sys.n_modes();
         let nc = self.sys.n_contact_dofs;
         let mut st = State {
             step: 0,
@@ -313,16 +753,13 @@ impl Integrator {
             u_c: vec![0.0; nc],
             v_c: vec![0.0; nc],
             f_c: vec![0.0; nc],
-            q: q0,
-            qd: qd0,
-            p_ext: p0,
-            p_contact: vec![0.0; nm],
+            q: pad(&q0, self.n_pad),
+            qd: pad(&qd0, self.n_pad),
+            loads: loads_of(loads0),
+            p_contact: vec![0.0; self.n_pad],
         };
-        for c in 0..nc {
-            let row = &self.sys.contact_shapes[c * nm..(c + 1) * nm];
-            st.u_c[c] = dot(row, &st.q);
-            st.v_c[c] = dot(row, &st.qd);
-        }
+        reconstruct(&self.bands, chunks(&st.q), &mut st.u_c);
+        reconstruct(&self.bands, chunks(&st.qd), &mut st.v_c);
         let zero = vec![0.0; nc];
         for (k, s) in supports.iter_mut().enumerate() {
             let (a, b) = (self.offsets[k], self.offsets[k + 1]);
@@ -335,37 +772,36 @@ impl Integrator {
             );
             s.commit();
         }
-        project(&self.sys, &self.active, &self.ranges, &st.f_c, &mut st.p_contact);
+        for &c in &self.inactive {
+            st.f_c[c] = 0.0;
+        }
+        project_bands(&self.bands, &st.f_c, chunks_mut(&mut st.p_contact));
         st
     }
 
-    /// Advance one step. `p_next` is the modal external force at
-    /// `t_{n+1}`. Returns the number of pseudo-force iterations.
-    pub fn step(&mut self, st: &mut State, p_next: &[f64], supports: &mut [SupportContact]) -> u32 {
-        let nm = self.sys.n_modes();
+    /// Advance one step. `loads_next` are the load scalars at `t_{n+1}`.
+    /// Returns the number of pseudo-force iterations.
+    pub fn step(&mut self, st: &mut State, loads_next: &[f64], supports: &mut [SupportContact]) -> u32 {
         let two_dt = 2.0 / self.dt;
+        let next = loads_of(loads_next);
+        let mut lsum = [0.0; MAX_LOAD_PATTERNS];
+        for k in 0..MAX_LOAD_PATTERNS {
+            lsum[k] = st.loads[k] + next[k];
+        }
         // contact-free prediction: y* = T y_n + h (p_n + p_ext,n+1)
-        predict(
-            &self.t11,
-            &self.t12,
-            &self.t21,
-            &self.t22,
-            &self.h1,
-            &self.h2,
-            &st.q,
-            &st.qd,
-            &st.p_ext,
-            &st.p_contact,
-            p_next,
-            &mut self.q_star,
-            &mut self.qd_star,
+        predict_pass(
+            &self.coef,
+            chunks(&st.q),
+            chunks(&st.qd),
+            chunks(&st.p_contact),
+            lsum,
+            chunks_mut(&mut self.q_star),
+            chunks_mut(&mut self.qd_star),
         );
         let mut iters = 0u32;
         if !self.active.is_empty() {
+            reconstruct(&self.bands, chunks(&self.q_star), &mut self.u_star);
             for &a in &self.active {
-                let (lo, hi) = self.ranges[a];
-                let row = &self.sys.contact_shapes[a * nm + lo..a * nm + hi];
-                self.u_star[a] = dot(row, &self.q_star[lo..hi]);
                 // formed once per step from the Newmark relation; the
                 // difference u* - u_n is taken outside the loop so that the
                 // iterates (and force-balance sticking forces) stay exact
@@ -436,41 +872,23 @@ impl Integrator {
             }
             st.f_c.copy_from_slice(&self.f_old);
         }
-        project(&self.sys, &self.active, &self.ranges, &st.f_c, &mut st.p_contact);
-        // modal update; then the energy terms as vectorisable reductions
-        let (input, damp) = if self.track_energy {
-            update(
-                &self.q_star,
-                &self.qd_star,
-                &self.h1,
-                &self.h2,
-                &self.damping,
-                &st.p_contact,
-                p_next,
-                &mut st.q,
-                &mut st.qd,
-                &mut st.p_ext,
-                &mut self.dq,
-                &mut self.f_avg,
-                &mut self.d_avg,
-            );
-            (dot(&self.dq, &self.f_avg), dot(&self.dq, &self.d_avg))
-        } else {
-            update_state(
-                &self.q_star,
-                &self.qd_star,
-                &self.h1,
-                &self.h2,
-                &st.p_contact,
-                p_next,
-                &mut st.q,
-                &mut st.qd,
-                &mut st.p_ext,
-            );
-            (0.0, 0.0)
-        };
-        self.energy.input_j += input;
-        self.energy.modal_damping_j += damp;
+        let sums = update_pass(
+            &self.coef,
+            &self.bands,
+            &st.f_c,
+            chunks(&self.q_star),
+            chunks(&self.qd_star),
+            chunks_mut(&mut st.p_contact),
+            chunks_mut(&mut st.q),
+            chunks_mut(&mut st.qd),
+            self.track_energy,
+        );
+        if self.track_energy {
+            let (input, damp) = step_energy(sums, lsum);
+            self.energy.input_j += input;
+            self.energy.modal_damping_j += damp;
+        }
+        st.loads = next;
         st.step += 1;
         st.time_s = st.step as f64 * self.dt;
         self.stats.steps += 1;
@@ -481,112 +899,181 @@ impl Integrator {
 
     /// Mechanical energy (kinetic + modal strain) of a state (J).
     pub fn mechanical_energy(&self, st: &State) -> f64 {
-        (0..self.sys.n_modes())
-            .map(|i| 0.5 * st.qd[i] * st.qd[i] + 0.5 * (self.sys.omega[i] * st.q[i]).powi(2))
-            .sum()
+        mechanical_energy(&self.sys.omega, &st.q, &st.qd)
     }
 }
 
-/// Modal contact force `phi_c^T f` over the active contact DOFs.
-fn project(sys: &ModalSystem, active: &[usize], ranges: &[(usize, usize)], f: &[f64], out: &mut [f64]) {
-    let nm = sys.n_modes();
-    out.iter_mut().for_each(|x| *x = 0.0);
-    for &c in active {
-        let fc = f[c];
-        if fc != 0.0 {
-            let (lo, hi) = ranges[c];
-            let row = &sys.contact_shapes[c * nm + lo..c * nm + hi];
-            for (p, phi) in out[lo..hi].iter_mut().zip(row) {
-                *p += phi * fc;
-            }
+fn mechanical_energy(omega: &[f64], q: &[f64], qd: &[f64]) -> f64 {
+    omega
+        .iter()
+        .zip(q)
+        .zip(qd)
+        .map(|((w, q), qd)| 0.5 * qd * qd + 0.5 * (w * q).powi(2))
+        .sum()
+}
+
+/// A linear modal system without contact, stepped with the same
+/// trapezoidal rule, observing some DOFs: the support-inactive run.
+pub struct LinearModal {
+    coef: Vec<ModeChunk>,
+    bands: Vec<Band>,
+    omega: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    loads: [f64; MAX_LOAD_PATTERNS],
+    observed: Vec<f64>,
+    /// Accumulate the input and modal-damping work.
+    pub track_energy: bool,
+    /// Energy accumulators (`contact_work_j` stays 0).
+    pub energy: EnergyTerms,
+}
+
+impl LinearModal {
+    /// The modes of `sys` (its contact rows are the observed DOFs), time
+    /// step `dt` (s), initial modal displacements and velocities, and the
+    /// load scalars at t = 0.
+    ///
+    /// # Panics
+    /// If `sys` has more than [`MAX_LOAD_PATTERNS`] load patterns.
+    pub fn new(sys: &ModalSystem, dt: f64, q0: &[f64], qd0: &[f64], loads0: &[f64]) -> LinearModal {
+        let nm = sys.n_modes();
+        let (coef, _) = mode_chunks(&sys.omega, &sys.zeta, &sys.load_patterns, dt);
+        let n_pad = n_chunks(nm) * LANES;
+        let mut lin = LinearModal {
+            coef,
+            bands: bands(&sys.contact_shapes, sys.n_contact_dofs, nm),
+            omega: sys.omega.clone(),
+            q: pad(q0, n_pad),
+            qd: pad(qd0, n_pad),
+            loads: loads_of(loads0),
+            observed: vec![0.0; sys.n_contact_dofs],
+            track_energy: true,
+            energy: EnergyTerms::default(),
+        };
+        reconstruct(&lin.bands, chunks(&lin.q), &mut lin.observed);
+        lin
+    }
+
+    /// Advance one step to the load scalars `loads_next`.
+    pub fn step(&mut self, loads_next: &[f64]) {
+        let next = loads_of(loads_next);
+        let mut lsum = [0.0; MAX_LOAD_PATTERNS];
+        for k in 0..MAX_LOAD_PATTERNS {
+            lsum[k] = self.loads[k] + next[k];
+        }
+        let sums = linear_pass(
+            &self.coef,
+            lsum,
+            chunks_mut(&mut self.q),
+            chunks_mut(&mut self.qd),
+            self.track_energy,
+        );
+        if self.track_energy {
+            let (input, damp) = step_energy(sums, lsum);
+            self.energy.input_j += input;
+            self.energy.modal_damping_j += damp;
+        }
+        self.loads = next;
+        reconstruct(&self.bands, chunks(&self.q), &mut self.observed);
+    }
+
+    /// The observed DOFs' displacements at the current time.
+    pub fn observed(&self) -> &[f64] {
+        &self.observed
+    }
+
+    /// Modal displacements (layout of [`State::q`]).
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Mechanical energy (kinetic + modal strain) (J).
+    pub fn mechanical_energy(&self) -> f64 {
+        mechanical_energy(&self.omega, &self.q, &self.qd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_follow_the_nonzero_rows() {
+        // 10 modes: row 0 non-zero on modes 0..5, row 1 on 5..10, row 2 nowhere
+        let nm = 10;
+        let mut shapes = vec![0.0; 3 * nm];
+        for (i, x) in shapes[..5].iter_mut().enumerate() {
+            *x = 1.0 + i as f64;
+        }
+        for i in 5..nm {
+            shapes[nm + i] = -(i as f64);
+        }
+        let b = bands(&shapes, 3, nm);
+        // chunks: 0 (modes 0-3: row 0), 1 (4-7: rows 0, 1), 2 (8-9: row 1)
+        assert_eq!(b.len(), 3);
+        assert_eq!((b[0].lo, b[0].hi, b[0].rows.clone()), (0, 1, vec![0]));
+        assert_eq!((b[1].lo, b[1].hi, b[1].rows.clone()), (1, 2, vec![0, 1]));
+        assert_eq!((b[2].lo, b[2].hi, b[2].rows.clone()), (2, 3, vec![1]));
+        // reconstruction equals the plain dot product
+        let x: Vec<f64> = (0..12)
+            .map(|i| if i < nm { 0.1 * i as f64 - 0.3 } else { 0.0 })
+            .collect();
+        let mut out = vec![7.0; 3];
+        reconstruct(&b, chunks(&x), &mut out);
+        for r in 0..2 {
+            let exact: f64 = (0..nm).map(|i| shapes[r * nm + i] * x[i]).sum();
+            assert!((out[r] - exact).abs() < 1e-14, "row {r}: {} vs {exact}", out[r]);
+        }
+        assert_eq!(out[2], 7.0, "a row in no band is left alone");
+        // projection equals phi^T f
+        let f = [2.0, -0.5, 100.0];
+        let mut pc = vec![0.0; 12];
+        project_bands(&b, &f, chunks_mut(&mut pc));
+        for i in 0..nm {
+            let exact = shapes[i] * f[0] + shapes[nm + i] * f[1];
+            assert!((pc[i] - exact).abs() < 1e-14, "mode {i}: {} vs {exact}", pc[i]);
         }
     }
-}
 
-/// `y* = T y + h (p_n + p_contact,n + p_ext,n+1)` per mode. The kernels are
-/// free functions taking each array as its own slice parameter, so that the
-/// compiler knows they do not alias and vectorises the loops.
-#[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn predict(
-    t11: &[f64],
-    t12: &[f64],
-    t21: &[f64],
-    t22: &[f64],
-    h1: &[f64],
-    h2: &[f64],
-    q: &[f64],
-    qd: &[f64],
-    pe: &[f64],
-    pc: &[f64],
-    pn: &[f64],
-    qs: &mut [f64],
-    qds: &mut [f64],
-) {
-    let n = qs.len();
-    let (t11, t12, t21, t22, h1, h2) = (&t11[..n], &t12[..n], &t21[..n], &t22[..n], &h1[..n], &h2[..n]);
-    let (q, qd, pe, pc, pn, qds) = (&q[..n], &qd[..n], &pe[..n], &pc[..n], &pn[..n], &mut qds[..n]);
-    for i in 0..n {
-        let s = pe[i] + pc[i] + pn[i];
-        qs[i] = t11[i] * q[i] + t12[i] * qd[i] + h1[i] * s;
-        qds[i] = t21[i] * q[i] + t22[i] * qd[i] + h2[i] * s;
-    }
-}
-
-/// `q = q* + h1 pc`, `qd = qd* + h2 pc`, with the increments and averages
-/// the energy terms need.
-#[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn update(
-    qs: &[f64],
-    qds: &[f64],
-    h1: &[f64],
-    h2: &[f64],
-    c: &[f64],
-    pc: &[f64],
-    pn: &[f64],
-    q: &mut [f64],
-    qd: &mut [f64],
-    pe: &mut [f64],
-    dq: &mut [f64],
-    fa: &mut [f64],
-    fd: &mut [f64],
-) {
-    let n = q.len();
-    let (qs, qds, h1, h2, c, pc, pn) = (&qs[..n], &qds[..n], &h1[..n], &h2[..n], &c[..n], &pc[..n], &pn[..n]);
-    let (qd, pe, dq, fa, fd) = (&mut qd[..n], &mut pe[..n], &mut dq[..n], &mut fa[..n], &mut fd[..n]);
-    for i in 0..n {
-        let q_new = qs[i] + h1[i] * pc[i];
-        let qd_new = qds[i] + h2[i] * pc[i];
-        dq[i] = q_new - q[i];
-        fa[i] = 0.5 * (pn[i] + pe[i]);
-        fd[i] = 0.5 * c[i] * (qd_new + qd[i]);
-        q[i] = q_new;
-        qd[i] = qd_new;
-        pe[i] = pn[i];
-    }
-}
-
-/// [`update`] without the energy terms.
-#[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn update_state(
-    qs: &[f64],
-    qds: &[f64],
-    h1: &[f64],
-    h2: &[f64],
-    pc: &[f64],
-    pn: &[f64],
-    q: &mut [f64],
-    qd: &mut [f64],
-    pe: &mut [f64],
-) {
-    let n = q.len();
-    let (qs, qds, h1, h2, pc, pn) = (&qs[..n], &qds[..n], &h1[..n], &h2[..n], &pc[..n], &pn[..n]);
-    let (qd, pe) = (&mut qd[..n], &mut pe[..n]);
-    for i in 0..n {
-        q[i] = qs[i] + h1[i] * pc[i];
-        qd[i] = qds[i] + h2[i] * pc[i];
-        pe[i] = pn[i];
+    #[test]
+    fn linear_modal_matches_the_integrator_without_contact() {
+        let omega = vec![100.0, 700.0, 2500.0, 9000.0, 15000.0];
+        let nm = omega.len();
+        let g0: Vec<f64> = (0..nm).map(|i| 0.3 - 0.1 * i as f64).collect();
+        let g1: Vec<f64> = (0..nm).map(|i| 0.05 * (i as f64 + 1.0)).collect();
+        let obs: Vec<f64> = (0..nm).map(|i| 1.0 / (1.0 + i as f64)).collect();
+        let sys = ModalSystem {
+            omega: omega.clone(),
+            zeta: vec![0.02; nm],
+            contact_shapes: obs.clone(),
+            n_contact_dofs: 1,
+            load_patterns: vec![g0, g1],
+        };
+        let dt = 1e-5;
+        let load = |k: usize| [(k as f64 * 0.01).sin(), 0.5 + (k as f64 * 0.003).cos()];
+        let mut lin = LinearModal::new(&sys, dt, &[1e-4; 5], &[0.0; 5], &load(0));
+        let free = ModalSystem {
+            contact_shapes: vec![],
+            n_contact_dofs: 0,
+            ..sys
+        };
+        let mut integ = Integrator::new(free, dt, 1e-9, 1, &mut []);
+        let mut st = integ.initial_state(vec![1e-4; 5], vec![0.0; 5], &load(0), &mut []);
+        for k in 1..2000 {
+            lin.step(&load(k));
+            integ.step(&mut st, &load(k), &mut []);
+        }
+        for i in 0..nm {
+            assert!((lin.q()[i] - st.q[i]).abs() <= 1e-15 * st.q[i].abs().max(1e-12));
+        }
+        let u: f64 = (0..nm).map(|i| obs[i] * st.q[i]).sum();
+        assert!((lin.observed()[0] - u).abs() < 1e-15);
+        let rel = (lin.energy.input_j - integ.energy.input_j).abs() / integ.energy.input_j.abs();
+        assert!(
+            rel < 1e-12,
+            "input work {} vs {}",
+            lin.energy.input_j,
+            integ.energy.input_j
+        );
     }
 }

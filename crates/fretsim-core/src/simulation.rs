@@ -18,7 +18,7 @@
 use crate::case::{Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
 use crate::contact::{ContactType, SupportContact};
 use crate::excitation::{self, ExcitationError};
-use crate::integrator::{Integrator, IterationStats, ModalSystem, State};
+use crate::integrator::{Integrator, IterationStats, LinearModal, ModalSystem, State};
 use crate::modal::{self, ModalBasis, ModalError, Plane};
 use crate::stats::{SupportAccumulator, TypeStats};
 use crate::tube::{dof_index, Dof, NodeConstraint};
@@ -304,6 +304,8 @@ pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, S
         } => {
             let fmax = prep.max_frequency_hz;
             let mut perr: f64 = 0.0;
+            // lift and drag have the same length: one FFT plan
+            let mut planner = excitation::RealFftPlanner::new();
             let mut synth = |s: &Option<Spectrum>, stream: u64| -> Result<(Vec<f64>, f64), SimulationError> {
                 match s {
                     None => Ok((vec![0.0; n], 0.0)),
@@ -311,7 +313,8 @@ pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, S
                         // synthesise a record of a fast FFT length (2^a 3^b 5^c 7^d)
                         // and keep the first n samples; Parseval is checked on the
                         // whole synthesised record
-                        let r = excitation::synthesise(
+                        let r = excitation::synthesise_with(
+                            &mut planner,
                             sp,
                             &flow,
                             excitation::fast_fft_length(n),
@@ -404,7 +407,8 @@ pub struct LinearRun {
     pub dissipated_power_w: Option<f64>,
 }
 
-fn modal_system(basis: &ModalBasis, zeta: &[f64], dofs: &[usize]) -> ModalSystem {
+fn modal_system(prep: &Prepared, dofs: &[usize]) -> ModalSystem {
+    let basis = &prep.basis;
     let nm = basis.n_modes();
     let mut contact_shapes = vec![0.0; dofs.len() * nm];
     for (c, &d) in dofs.iter().enumerate() {
@@ -414,17 +418,17 @@ fn modal_system(basis: &ModalBasis, zeta: &[f64], dofs: &[usize]) -> ModalSystem
     }
     ModalSystem {
         omega: basis.omega_rad_per_s.clone(),
-        zeta: zeta.to_vec(),
+        zeta: prep.zeta.clone(),
         contact_shapes,
         n_contact_dofs: dofs.len(),
+        load_patterns: vec![prep.g_lift.clone(), prep.g_drag.clone()],
     }
 }
 
+/// The load scalars of step `k`: lift and drag per unit length (N/m).
 #[inline]
-fn modal_force(g_lift: &[f64], g_drag: &[f64], fy: f64, fz: f64, out: &mut [f64]) {
-    for ((o, a), b) in out.iter_mut().zip(g_lift).zip(g_drag) {
-        *o = a * fy + b * fz;
-    }
+fn loads(forcing: &ForcingRecords, k: usize) -> [f64; 2] {
+    [forcing.lift[k], forcing.drag[k]]
 }
 
 /// Initial modal displacements: the static deflection of the free tube
@@ -444,21 +448,11 @@ fn static_start(prep: &Prepared) -> Vec<f64> {
         .collect()
 }
 
-/// The non-zero stretch of a shape row: (first index, values).
-fn trim(row: Vec<f64>) -> (usize, Vec<f64>) {
-    let lo = row.iter().position(|&x| x != 0.0).unwrap_or(0);
-    let hi = row.iter().rposition(|&x| x != 0.0).map_or(lo, |i| i + 1);
-    (lo, row[lo..hi.max(lo)].to_vec())
-}
-
 /// The linear support-inactive tube stepped alongside (or apart from) the
-/// nonlinear run, with the same modal forces.
+/// nonlinear run, with the same forcing; it observes `uy`, `uz` at each
+/// support node.
 struct LinearTracker {
-    integ: Integrator,
-    st: State,
-    /// Per support, the lift and drag shape rows at the node: first
-    /// non-zero mode and the non-zero stretch.
-    shapes: Vec<[(usize, Vec<f64>); 2]>,
+    lin: LinearModal,
     /// Per support: sum y, sum z, sum y^2, sum z^2.
     sums: Vec<[f64; 4]>,
     count: u64,
@@ -466,48 +460,41 @@ struct LinearTracker {
 }
 
 impl LinearTracker {
-    fn new(case: &Case, prep: &Prepared, p0: &[f64], track_energy: bool) -> Self {
+    fn new(case: &Case, prep: &Prepared, forcing: &ForcingRecords, track_energy: bool) -> Self {
         let nm = prep.basis.n_modes();
-        let sys = modal_system(&prep.basis, &prep.zeta, &[]);
-        let mut integ = Integrator::new(sys, prep.dt_s, 1e-9, 1, &mut []);
-        // the linear run's input power serves only as W_tur for a measured
-        // history (and its check); spare the work otherwise
-        integ.track_energy = track_energy;
-        let st = integ.initial_state(static_start(prep), vec![0.0; nm], p0.to_vec(), &mut []);
-        let shapes = case
+        let dofs: Vec<usize> = case
             .supports
             .iter()
-            .map(|s| {
-                let row = |d: Dof| {
-                    (0..nm)
-                        .map(|i| prep.basis.shapes[(dof_index(s.node, d), i)])
-                        .collect::<Vec<f64>>()
-                };
-                [trim(row(Dof::Uy)), trim(row(Dof::Uz))]
-            })
-            .collect::<Vec<_>>();
+            .flat_map(|s| [dof_index(s.node, Dof::Uy), dof_index(s.node, Dof::Uz)])
+            .collect();
+        let mut lin = LinearModal::new(
+            &modal_system(prep, &dofs),
+            prep.dt_s,
+            &static_start(prep),
+            &vec![0.0; nm],
+            &loads(forcing, 0),
+        );
+        // the linear run's input power serves only as W_tur for a measured
+        // history (and its check); spare the work otherwise
+        lin.track_energy = track_energy;
         LinearTracker {
-            integ,
-            st,
-            sums: vec![[0.0; 4]; shapes.len()],
-            shapes,
+            lin,
+            sums: vec![[0.0; 4]; case.supports.len()],
             count: 0,
             first_analysed: prep.first_analysed_step,
         }
     }
 
     #[inline]
-    fn step(&mut self, k: usize, p: &[f64]) {
-        self.integ.step(&mut self.st, p, &mut []);
+    fn step(&mut self, k: usize, forcing: &ForcingRecords) {
+        self.lin.step(&loads(forcing, k));
         if k == self.first_analysed {
-            self.integ.energy = Default::default();
+            self.lin.energy = Default::default();
         }
         if k > self.first_analysed {
             self.count += 1;
-            for (s, sh) in self.sums.iter_mut().zip(&self.shapes) {
-                let q = &self.st.q;
-                let y = crate::integrator::dot(&sh[0].1, &q[sh[0].0..]);
-                let z = crate::integrator::dot(&sh[1].1, &q[sh[1].0..]);
+            for (s, u) in self.sums.iter_mut().zip(self.lin.observed().chunks_exact(2)) {
+                let (y, z) = (u[0], u[1]);
                 s[0] += y;
                 s[1] += z;
                 s[2] += y * y;
@@ -530,8 +517,8 @@ impl LinearTracker {
                 })
                 .collect(),
             mean_displacement_m: self.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
-            input_power_w: self.integ.track_energy.then(|| self.integ.energy.input_j / t),
-            dissipated_power_w: self.integ.track_energy.then(|| self.integ.energy.modal_damping_j / t),
+            input_power_w: self.lin.track_energy.then(|| self.lin.energy.input_j / t),
+            dissipated_power_w: self.lin.track_energy.then(|| self.lin.energy.modal_damping_j / t),
         }
     }
 }
@@ -545,13 +532,9 @@ fn linear_energy(case: &Case) -> bool {
 /// The linear run with supports inactive: r.m.s. displacement at the
 /// support nodes over the analysed record.
 pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> LinearRun {
-    let nm = prep.basis.n_modes();
-    let mut p = vec![0.0; nm];
-    modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p);
-    let mut lin = LinearTracker::new(case, prep, &p, linear_energy(case));
+    let mut lin = LinearTracker::new(case, prep, forcing, linear_energy(case));
     for k in 1..=prep.n_steps {
-        modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[k], forcing.drag[k], &mut p);
-        lin.step(k, &p);
+        lin.step(k, forcing);
     }
     lin.finish(prep.dt_s)
 }
@@ -761,7 +744,7 @@ fn nonlinear_run(
         dofs.extend(s.global_dofs());
         offsets.push(dofs.len());
     }
-    let sys = modal_system(&prep.basis, &prep.zeta, &dofs);
+    let sys = modal_system(prep, &dofs);
     let mut integ = Integrator::new(
         sys,
         prep.dt_s,
@@ -769,9 +752,7 @@ fn nonlinear_run(
         case.solver.max_iterations as u32,
         &mut supports,
     );
-    let mut p = vec![0.0; nm];
-    modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p);
-    let mut st: State = integ.initial_state(static_start(prep), vec![0.0; nm], p.clone(), &mut supports);
+    let mut st: State = integ.initial_state(static_start(prep), vec![0.0; nm], &loads(forcing, 0), &mut supports);
     let decimation = ((0.5 / PSD_NYQUIST_HZ) / prep.dt_s).floor().max(1.0) as usize;
     let analysed = prep.n_steps - prep.first_analysed_step;
     let mut acc: Vec<SupportAccumulator> = supports
@@ -794,10 +775,9 @@ fn nonlinear_run(
     let mut e_start = integ.mechanical_energy(&st);
     let mut u_start = contact_energy(&supports);
     for k in 1..=prep.n_steps {
-        modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[k], forcing.drag[k], &mut p);
-        integ.step(&mut st, &p, &mut supports);
+        integ.step(&mut st, &loads(forcing, k), &mut supports);
         if let Some(l) = linear.as_deref_mut() {
-            l.step(k, &p);
+            l.step(k, forcing);
         }
         if k == prep.first_analysed_step {
             integ.energy = Default::default();
@@ -887,9 +867,7 @@ pub fn run(
     } else {
         // one thread: the linear tube steps in the same loop, on the same
         // modal forces (identical arithmetic, so identical numbers)
-        let mut p0 = vec![0.0; prep.basis.n_modes()];
-        modal_force(&prep.g_lift, &prep.g_drag, forcing.lift[0], forcing.drag[0], &mut p0);
-        let mut lin = LinearTracker::new(case, &prep, &p0, linear_energy(case));
+        let mut lin = LinearTracker::new(case, &prep, &forcing, linear_energy(case));
         let nl = nonlinear_run(case, &prep, &forcing, observer, Some(&mut lin));
         (lin.finish(prep.dt_s), nl)
     };

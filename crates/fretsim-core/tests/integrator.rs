@@ -7,12 +7,16 @@ use fretsim_core::contact::SupportContact;
 use fretsim_core::integrator::{Integrator, ModalSystem};
 use std::f64::consts::PI;
 
+/// Free modes; a single mode gets a unit load pattern (the step's load
+/// scalar is its modal force).
 fn free_system(omega: Vec<f64>, zeta: Vec<f64>) -> ModalSystem {
+    let load_patterns = if omega.len() == 1 { vec![vec![1.0]] } else { vec![] };
     ModalSystem {
         omega,
         zeta,
         contact_shapes: vec![],
         n_contact_dofs: 0,
+        load_patterns,
     }
 }
 
@@ -24,7 +28,7 @@ fn free_damped_oscillator_matches_closed_form() {
     let q0 = 1e-4; // m kg^1/2
     let dt = 1.0 / f / 400.0;
     let mut integ = Integrator::new(free_system(vec![w], vec![z]), dt, 1e-9, 1, &mut []);
-    let mut st = integ.initial_state(vec![q0], vec![0.0], vec![0.0], &mut []);
+    let mut st = integ.initial_state(vec![q0], vec![0.0], &[0.0], &mut []);
     let wd = w * (1.0 - z * z).sqrt();
     let mut worst: f64 = 0.0;
     for k in 1..=4000 {
@@ -46,7 +50,7 @@ fn harmonic_steady_state_amplitude() {
     let p0 = 1.0;
     let dt = 2.0 * PI / wf / 200.0;
     let mut integ = Integrator::new(free_system(vec![w], vec![z]), dt, 1e-9, 1, &mut []);
-    let mut st = integ.initial_state(vec![0.0], vec![0.0], vec![0.0], &mut []);
+    let mut st = integ.initial_state(vec![0.0], vec![0.0], &[0.0], &mut []);
     let n = (4.0 / (z * w) * 3.0 / dt) as usize; // settle ~ 12 time constants
     let mut amp: f64 = 0.0;
     for k in 1..=n + 2000 {
@@ -70,13 +74,13 @@ fn average_acceleration_conserves_energy_without_damping() {
     let mut st = integ.initial_state(
         vec![1e-4, -3e-5, 2e-6, 1e-6],
         vec![0.01, 0.0, -0.02, 0.003],
-        vec![0.0; n],
+        &[],
         &mut [],
     );
     let e0 = integ.mechanical_energy(&st);
     let mut drift: f64 = 0.0;
     for _ in 0..200_000 {
-        integ.step(&mut st, &vec![0.0; n], &mut []);
+        integ.step(&mut st, &[], &mut []);
         drift = drift.max((integ.mechanical_energy(&st) - e0).abs() / e0);
     }
     // exact in exact arithmetic; what remains is round-off, growing by about
@@ -108,16 +112,17 @@ fn bounce(m: f64, k: f64, alpha: f64, v0: f64, dt: f64) -> (f64, f64) {
         zeta: vec![0.0],
         contact_shapes: shapes,
         n_contact_dofs: 6,
+        load_patterns: vec![],
     };
     let mut integ = Integrator::new(sys, dt, 1e-12, 100, &mut supports);
     // start just off the stop, moving toward it
     let y0 = -v0 * 10.0 * dt;
-    let mut st = integ.initial_state(vec![y0 * m.sqrt()], vec![v0 * m.sqrt()], vec![0.0], &mut supports);
+    let mut st = integ.initial_state(vec![y0 * m.sqrt()], vec![v0 * m.sqrt()], &[], &mut supports);
     let mut contact_steps = 0usize;
     let mut was_in = false;
     let mut left = false;
     for _ in 0..1_000_000 {
-        integ.step(&mut st, &[0.0], &mut supports);
+        integ.step(&mut st, &[], &mut supports);
         let on = supports[0].outputs()[0].normal_n > 0.0;
         if on {
             contact_steps += 1;

@@ -36,10 +36,12 @@ fn rubbing_mass(friction: Friction, a: f64, dt: f64) -> (f64, f64) {
         zeta: vec![0.0, 0.0],
         contact_shapes: shapes,
         n_contact_dofs: 6,
+        // the load scalars are the two modal forces
+        load_patterns: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
     };
     let mut integ = Integrator::new(sys, dt, 1e-9, 100, &mut supports);
-    let force = |t: f64| vec![FN, -a * (2.0 * std::f64::consts::PI * t).sin()];
-    let mut st = integ.initial_state(vec![FN / K, 0.0], vec![0.0, 0.0], force(0.0), &mut supports);
+    let force = |t: f64| [FN, -a * (2.0 * std::f64::consts::PI * t).sin()];
+    let mut st = integ.initial_state(vec![FN / K, 0.0], vec![0.0, 0.0], &force(0.0), &mut supports);
     let n = (12.0 / dt).round() as usize;
     let n0 = (4.0 / dt).round() as usize;
     let (mut w, mut pf) = (0.0, 0.0);

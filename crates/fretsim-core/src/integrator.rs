@@ -139,26 +139,6 @@ pub struct EnergyTerms {
     pub contact_work_j: f64,
 }
 
-/// Sum of element-wise products with four partial sums (vectorisable).
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
-}
-
 /// Per-chunk coefficients of the trapezoidal step
 /// `y_{n+1} = T y_n + h s`, with the damping `2 zeta omega` and the load
 /// patterns.
@@ -181,7 +161,7 @@ struct Band {
     lo: usize,
     hi: usize,
     rows: Vec<usize>,
-    /// `phi[r * (hi - lo) + (chunk - lo)]`.
+    /// `phi[(chunk - lo) * rows.len() + r]`: the rows of a chunk side by side.
     phi: Vec<V>,
 }
 
@@ -245,7 +225,7 @@ fn bands(shapes: &[f64], n_rows: usize, n_modes: usize) -> Vec<Band> {
             let mut phi = vec![[0.0; LANES]; rows.len() * len];
             for (r, &row) in rows.iter().enumerate() {
                 for c in ch..hi {
-                    for (l, p) in phi[r * len + c - ch].iter_mut().enumerate() {
+                    for (l, p) in phi[(c - ch) * rows.len() + r].iter_mut().enumerate() {
                         *p = value(row, c * LANES + l);
                     }
                 }
@@ -415,19 +395,80 @@ fn load<S: Lanes>(k: &ModeChunk, l: [S::F; MAX_LOAD_PATTERNS]) -> S::F {
     S::add(S::mul(S::load(&k.g[0]), l[0]), S::mul(S::load(&k.g[1]), l[1]))
 }
 
-/// `y* = T y + h (sum_k g_k (L_k,n + L_k,n+1) + p_c,n)`.
+/// A run of chunks `lo..hi` and the band of shape rows over it, if any.
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    lo: usize,
+    hi: usize,
+    band: Option<usize>,
+}
+
+/// Segments covering all `n_chunks` chunks, in order.
+fn segments(bands: &[Band], n_chunks: usize) -> Vec<Segment> {
+    let mut out = Vec::new();
+    let mut c = 0;
+    for (i, b) in bands.iter().enumerate() {
+        if b.lo > c {
+            out.push(Segment {
+                lo: c,
+                hi: b.lo,
+                band: None,
+            });
+        }
+        out.push(Segment {
+            lo: b.lo,
+            hi: b.hi,
+            band: Some(i),
+        });
+        c = b.hi;
+    }
+    if c < n_chunks {
+        out.push(Segment {
+            lo: c,
+            hi: n_chunks,
+            band: None,
+        });
+    }
+    out
+}
+
+/// Expand `$mac!(M)` with `M` the band's row count `$m` when it is at most
+/// 8 (the fused passes keep one accumulator per row), and `$wide`
+/// otherwise (the rows are then summed in a separate pass, with the same
+/// sums).
+macro_rules! with_rows {
+    ($m:expr, $mac:ident, $wide:expr) => {
+        match $m {
+            0 => $mac!(0),
+            1 => $mac!(1),
+            2 => $mac!(2),
+            3 => $mac!(3),
+            4 => $mac!(4),
+            5 => $mac!(5),
+            6 => $mac!(6),
+            7 => $mac!(7),
+            8 => $mac!(8),
+            _ => $wide,
+        }
+    };
+}
+
+/// Prediction over one segment, with the `M` band rows reconstructed on
+/// the predicted displacements: `phi_r . q*` over the segment.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn predict_generic<S: Lanes>(
+fn predict_rows<S: Lanes, const M: usize>(
     coef: &[ModeChunk],
     q: &[V],
     qd: &[V],
     pc: &[V],
-    lsum: [f64; MAX_LOAD_PATTERNS],
+    l: [S::F; MAX_LOAD_PATTERNS],
     qs: &mut [V],
     qds: &mut [V],
-) {
-    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
-    for (((((k, q), qd), pc), qs), qds) in coef.iter().zip(q).zip(qd).zip(pc).zip(qs).zip(qds) {
+    phi: &[V],
+) -> [f64; M] {
+    let mut acc = [S::splat(0.0); M];
+    for (c, (((((k, q), qd), pc), qs), qds)) in coef.iter().zip(q).zip(qd).zip(pc).zip(qs).zip(qds).enumerate() {
         let s = S::add(load::<S>(k, l), S::load(pc));
         let (q, qd) = (S::load(q), S::load(qd));
         let x = S::add(
@@ -440,11 +481,83 @@ fn predict_generic<S: Lanes>(
         );
         S::store(qs, x);
         S::store(qds, v);
+        let ph: &[V; M] = phi[c * M..(c + 1) * M].try_into().expect("band rows");
+        for r in 0..M {
+            acc[r] = S::add(acc[r], S::mul(S::load(&ph[r]), x));
+        }
+    }
+    let mut out = [0.0; M];
+    for r in 0..M {
+        out[r] = S::hsum(acc[r]);
+    }
+    out
+}
+
+/// Sum of `phi_r . x` over one band for each of its rows into `out`.
+#[inline(always)]
+fn band_rows<S: Lanes>(b: &Band, x: &[V], out: &mut [f64]) {
+    let m = b.rows.len();
+    let xs = &x[b.lo..b.hi];
+    for (r, &row) in b.rows.iter().enumerate() {
+        let mut acc = S::splat(0.0);
+        for (c, x) in xs.iter().enumerate() {
+            acc = S::add(acc, S::mul(S::load(&b.phi[c * m + r]), S::load(x)));
+        }
+        out[row] += S::hsum(acc);
+    }
+}
+
+/// `y* = T y + h (sum_k g_k (L_k,n + L_k,n+1) + p_c,n)`, and the contact
+/// DOFs of the bands at `y*`: `u[row] = phi_row . q*`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn predict_generic<S: Lanes>(
+    coef: &[ModeChunk],
+    segs: &[Segment],
+    bands: &[Band],
+    q: &[V],
+    qd: &[V],
+    pc: &[V],
+    lsum: [f64; MAX_LOAD_PATTERNS],
+    qs: &mut [V],
+    qds: &mut [V],
+    u: &mut [f64],
+) {
+    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
+    for b in bands {
+        for &row in &b.rows {
+            u[row] = 0.0;
+        }
+    }
+    for sg in segs {
+        let r = sg.lo..sg.hi;
+        let (k, q, qd, pc) = (&coef[r.clone()], &q[r.clone()], &qd[r.clone()], &pc[r.clone()]);
+        let (qs_seg, qds_seg) = (&mut qs[r.clone()], &mut qds[r]);
+        match sg.band {
+            None => {
+                predict_rows::<S, 0>(k, q, qd, pc, l, qs_seg, qds_seg, &[]);
+            }
+            Some(bi) => {
+                let b = &bands[bi];
+                macro_rules! fused {
+                    ($m:literal) => {{
+                        let o = predict_rows::<S, $m>(k, q, qd, pc, l, qs_seg, qds_seg, &b.phi);
+                        for (row, v) in b.rows.iter().zip(o) {
+                            u[*row] += v;
+                        }
+                    }};
+                }
+                with_rows!(b.rows.len(), fused, {
+                    predict_rows::<S, 0>(k, q, qd, pc, l, qs_seg, qds_seg, &[]);
+                    band_rows::<S>(b, qs, u);
+                })
+            }
+        }
     }
 }
 
 dispatch!(predict_pass, predict_avx, predict_generic,
-    (coef: &[ModeChunk], q: &[V], qd: &[V], pc: &[V], lsum: [f64; MAX_LOAD_PATTERNS], qs: &mut [V], qds: &mut [V]) -> ());
+    (coef: &[ModeChunk], segs: &[Segment], bands: &[Band], q: &[V], qd: &[V], pc: &[V], lsum: [f64; MAX_LOAD_PATTERNS], qs: &mut [V], qds: &mut [V], u: &mut [f64]) -> ());
 
 /// `out[row] = phi_row . x` for every row of the bands (rows in no band
 /// are left alone).
@@ -456,15 +569,7 @@ fn reconstruct_generic<S: Lanes>(bands: &[Band], x: &[V], out: &mut [f64]) {
         }
     }
     for b in bands {
-        let len = b.hi - b.lo;
-        let xs = &x[b.lo..b.hi];
-        for (r, &row) in b.rows.iter().enumerate() {
-            let mut acc = S::splat(0.0);
-            for (p, x) in b.phi[r * len..(r + 1) * len].iter().zip(xs) {
-                acc = S::add(acc, S::mul(S::load(p), S::load(x)));
-            }
-            out[row] += S::hsum(acc);
-        }
+        band_rows::<S>(b, x, out);
     }
 }
 
@@ -475,11 +580,11 @@ dispatch!(reconstruct, reconstruct_avx, reconstruct_generic, (bands: &[Band], x:
 #[inline(always)]
 fn project_generic<S: Lanes>(bands: &[Band], f: &[f64], pc: &mut [V]) {
     for b in bands {
-        let len = b.hi - b.lo;
-        for (c, p) in pc[b.lo..b.hi].iter_mut().enumerate() {
+        let m = b.rows.len();
+        for (p, ph) in pc[b.lo..b.hi].iter_mut().zip(b.phi.chunks_exact(m)) {
             let mut acc = S::splat(0.0);
-            for (r, &row) in b.rows.iter().enumerate() {
-                acc = S::add(acc, S::mul(S::load(&b.phi[r * len + c]), S::splat(f[row])));
+            for (phi, &row) in ph.iter().zip(&b.rows) {
+                acc = S::add(acc, S::mul(S::load(phi), S::splat(f[row])));
             }
             S::store(p, acc);
         }
@@ -546,18 +651,20 @@ fn update_generic<S: Lanes>(
 dispatch!(update_pass, update_avx, update_generic,
     (coef: &[ModeChunk], bands: &[Band], f: &[f64], qs: &[V], qds: &[V], pc: &mut [V], q: &mut [V], qd: &mut [V], energy: bool) -> [f64; 3]);
 
-/// In-place linear step `y = T y + h sum_k g_k (L_k,n + L_k,n+1)`, with the
-/// energy partial sums of [`finish_generic`] when `E`.
+/// In-place linear step `y = T y + h sum_k g_k (L_k,n + L_k,n+1)` over one
+/// segment, adding the energy partial sums of [`finish_generic`] to `acc`
+/// when `E`; returns `phi_r . q` at the new time for the `M` band rows.
 #[inline(always)]
-fn linear_generic_e<S: Lanes, const E: bool>(
+fn linear_rows<S: Lanes, const E: bool, const M: usize>(
     coef: &[ModeChunk],
-    lsum: [f64; MAX_LOAD_PATTERNS],
+    l: [S::F; MAX_LOAD_PATTERNS],
     q: &mut [V],
     qd: &mut [V],
-) -> [f64; 3] {
-    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
-    let mut acc = [S::splat(0.0); 3];
-    for ((k, qr), qdr) in coef.iter().zip(q).zip(qd) {
+    phi: &[V],
+    acc: &mut [S::F; 3],
+) -> [f64; M] {
+    let mut obs = [S::splat(0.0); M];
+    for (c, ((k, qr), qdr)) in coef.iter().zip(q).zip(qd).enumerate() {
         let s = load::<S>(k, l);
         let (q0, qd0) = (S::load(qr), S::load(qdr));
         let qn = S::add(
@@ -569,31 +676,89 @@ fn linear_generic_e<S: Lanes, const E: bool>(
             S::mul(S::load(&k.h2), s),
         );
         if E {
-            energy_terms::<S>(k, S::sub(qn, q0), S::add(qdn, qd0), &mut acc);
+            energy_terms::<S>(k, S::sub(qn, q0), S::add(qdn, qd0), acc);
         }
         S::store(qr, qn);
         S::store(qdr, qdn);
+        let ph: &[V; M] = phi[c * M..(c + 1) * M].try_into().expect("band rows");
+        for r in 0..M {
+            obs[r] = S::add(obs[r], S::mul(S::load(&ph[r]), qn));
+        }
+    }
+    let mut out = [0.0; M];
+    for r in 0..M {
+        out[r] = S::hsum(obs[r]);
+    }
+    out
+}
+
+/// The linear step over all segments, observing the band rows into `obs`;
+/// returns the energy partial sums (zeros unless `E`).
+#[inline(always)]
+fn linear_generic_e<S: Lanes, const E: bool>(
+    coef: &[ModeChunk],
+    segs: &[Segment],
+    bands: &[Band],
+    lsum: [f64; MAX_LOAD_PATTERNS],
+    q: &mut [V],
+    qd: &mut [V],
+    obs: &mut [f64],
+) -> [f64; 3] {
+    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
+    let mut acc = [S::splat(0.0); 3];
+    for b in bands {
+        for &row in &b.rows {
+            obs[row] = 0.0;
+        }
+    }
+    for sg in segs {
+        let r = sg.lo..sg.hi;
+        let (k, q_seg, qd_seg) = (&coef[r.clone()], &mut q[r.clone()], &mut qd[r]);
+        match sg.band {
+            None => {
+                linear_rows::<S, E, 0>(k, l, q_seg, qd_seg, &[], &mut acc);
+            }
+            Some(bi) => {
+                let b = &bands[bi];
+                macro_rules! fused {
+                    ($m:literal) => {{
+                        let o = linear_rows::<S, E, $m>(k, l, q_seg, qd_seg, &b.phi, &mut acc);
+                        for (row, v) in b.rows.iter().zip(o) {
+                            obs[*row] += v;
+                        }
+                    }};
+                }
+                with_rows!(b.rows.len(), fused, {
+                    linear_rows::<S, E, 0>(k, l, q_seg, qd_seg, &[], &mut acc);
+                    band_rows::<S>(b, q, obs);
+                })
+            }
+        }
     }
     [S::hsum(acc[0]), S::hsum(acc[1]), S::hsum(acc[2])]
 }
 
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn linear_generic<S: Lanes>(
     coef: &[ModeChunk],
+    segs: &[Segment],
+    bands: &[Band],
     lsum: [f64; MAX_LOAD_PATTERNS],
     q: &mut [V],
     qd: &mut [V],
+    obs: &mut [f64],
     energy: bool,
 ) -> [f64; 3] {
     if energy {
-        linear_generic_e::<S, true>(coef, lsum, q, qd)
+        linear_generic_e::<S, true>(coef, segs, bands, lsum, q, qd, obs)
     } else {
-        linear_generic_e::<S, false>(coef, lsum, q, qd)
+        linear_generic_e::<S, false>(coef, segs, bands, lsum, q, qd, obs)
     }
 }
 
 dispatch!(linear_pass, linear_avx, linear_generic,
-    (coef: &[ModeChunk], lsum: [f64; MAX_LOAD_PATTERNS], q: &mut [V], qd: &mut [V], energy: bool) -> [f64; 3]);
+    (coef: &[ModeChunk], segs: &[Segment], bands: &[Band], lsum: [f64; MAX_LOAD_PATTERNS], q: &mut [V], qd: &mut [V], obs: &mut [f64], energy: bool) -> [f64; 3]);
 
 /// Load scalars padded to [`MAX_LOAD_PATTERNS`].
 fn loads_of(l: &[f64]) -> [f64; MAX_LOAD_PATTERNS] {
@@ -609,19 +774,39 @@ fn step_energy(sums: [f64; 3], lsum: [f64; MAX_LOAD_PATTERNS]) -> (f64, f64) {
     (0.5 * (lsum[0] * sums[0] + lsum[1] * sums[1]), 0.5 * sums[2])
 }
 
+/// `gf = G f` on the active DOFs, from the columns of G whose force is
+/// non-zero (out of contact, nothing to do).
+#[inline]
+fn flex_times(cols: &[f64], ranges: &[(usize, usize)], active: &[usize], f: &[f64], gf: &mut [f64]) {
+    let na = active.len();
+    gf.iter_mut().for_each(|x| *x = 0.0);
+    for (j, (&b, &(lo, hi))) in active.iter().zip(ranges).enumerate() {
+        let fj = f[b];
+        if fj != 0.0 {
+            for (g, c) in gf[lo..hi].iter_mut().zip(&cols[j * na + lo..j * na + hi]) {
+                *g += c * fj;
+            }
+        }
+    }
+}
+
 /// The modal Newmark pseudo-force integrator.
 pub struct Integrator {
     sys: ModalSystem,
     dt: f64,
     coef: Vec<ModeChunk>,
     bands: Vec<Band>,
+    segs: Vec<Segment>,
     n_pad: usize,
     flex: Vec<f64>,
-    /// G restricted to the active DOFs, dense row major.
-    flex_act: Vec<f64>,
-    /// Gathered forces on the active DOFs.
-    f_act: Vec<f64>,
-    /// Contact DOFs that some retained mode moves (the others stay 0).
+    /// G restricted to the active DOFs, by column.
+    flex_cols: Vec<f64>,
+    /// Non-zero range of each column of `flex_cols`.
+    col_ranges: Vec<(usize, usize)>,
+    /// `G f` on the active DOFs.
+    gf: Vec<f64>,
+    /// Contact DOFs that some retained mode moves (the others stay 0),
+    /// ordered by their first moving mode.
     active: Vec<usize>,
     inactive: Vec<usize>,
     tol: f64,
@@ -657,9 +842,12 @@ impl Integrator {
         let nc = sys.n_contact_dofs;
         let (coef, h1) = mode_chunks(&sys.omega, &sys.zeta, &sys.load_patterns, dt);
         let bands = bands(&sys.contact_shapes, nc, nm);
-        let active: Vec<usize> = (0..nc)
-            .filter(|&c| sys.contact_shapes[c * nm..(c + 1) * nm].iter().any(|&x| x != 0.0))
-            .collect();
+        // the active DOFs ordered by their first moving mode: with the modes
+        // grouped by plane, each plane's DOFs are contiguous and a column
+        // of G is non-zero over one contiguous range
+        let first_mode = |c: usize| sys.contact_shapes[c * nm..(c + 1) * nm].iter().position(|&x| x != 0.0);
+        let mut active: Vec<usize> = (0..nc).filter(|&c| first_mode(c).is_some()).collect();
+        active.sort_by_key(|&c| first_mode(c));
         let inactive: Vec<usize> = (0..nc).filter(|c| !active.contains(c)).collect();
         let mut flex = vec![0.0; nc * nc];
         for &a in &active {
@@ -670,11 +858,17 @@ impl Integrator {
             }
         }
         let na = active.len();
-        let mut flex_act = vec![0.0; na * na];
-        for (i, &a) in active.iter().enumerate() {
-            for (j, &b) in active.iter().enumerate() {
-                flex_act[i * na + j] = flex[a * nc + b];
+        // column j of G over the active DOFs, and its non-zero range
+        let mut flex_cols = vec![0.0; na * na];
+        let mut col_ranges = Vec::with_capacity(na);
+        for (j, &b) in active.iter().enumerate() {
+            for (i, &a) in active.iter().enumerate() {
+                flex_cols[j * na + i] = flex[a * nc + b];
             }
+            let col = &flex_cols[j * na..(j + 1) * na];
+            let lo = col.iter().position(|&x| x != 0.0).unwrap_or(0);
+            let hi = col.iter().rposition(|&x| x != 0.0).map_or(lo, |i| i + 1);
+            col_ranges.push((lo, hi));
         }
         let mut offsets = Vec::with_capacity(supports.len() + 1);
         let mut o = 0;
@@ -695,12 +889,14 @@ impl Integrator {
         let n_pad = n_chunks(nm) * LANES;
         Integrator {
             dt,
+            segs: segments(&bands, coef.len()),
             coef,
             bands,
             n_pad,
             flex,
-            f_act: vec![0.0; na],
-            flex_act,
+            gf: vec![0.0; na],
+            flex_cols,
+            col_ranges,
             active,
             inactive,
             tol,
@@ -789,18 +985,21 @@ impl Integrator {
             lsum[k] = st.loads[k] + next[k];
         }
         // contact-free prediction: y* = T y_n + h (p_n + p_ext,n+1)
+        // and the contact DOFs there, u* = phi_c q*
         predict_pass(
             &self.coef,
+            &self.segs,
+            &self.bands,
             chunks(&st.q),
             chunks(&st.qd),
             chunks(&st.p_contact),
             lsum,
             chunks_mut(&mut self.q_star),
             chunks_mut(&mut self.qd_star),
+            &mut self.u_star,
         );
         let mut iters = 0u32;
         if !self.active.is_empty() {
-            reconstruct(&self.bands, chunks(&self.q_star), &mut self.u_star);
             for &a in &self.active {
                 // formed once per step from the Newmark relation; the
                 // difference u* - u_n is taken outside the loop so that the
@@ -810,12 +1009,14 @@ impl Integrator {
             self.f_old.copy_from_slice(&st.f_c);
             loop {
                 iters += 1;
-                let na = self.active.len();
-                for (j, &b) in self.active.iter().enumerate() {
-                    self.f_act[j] = self.f_old[b];
-                }
-                for (i, &a) in self.active.iter().enumerate() {
-                    let gf = dot(&self.flex_act[i * na..(i + 1) * na], &self.f_act);
+                flex_times(
+                    &self.flex_cols,
+                    &self.col_ranges,
+                    &self.active,
+                    &self.f_old,
+                    &mut self.gf,
+                );
+                for (&a, &gf) in self.active.iter().zip(&self.gf) {
                     self.u_try[a] = self.u_star[a] + gf;
                     self.v_try[a] = self.v_star[a] + two_dt * gf;
                 }
@@ -852,13 +1053,15 @@ impl Integrator {
             }
             // f_old holds the last evaluated force; the contact DOFs
             // consistent with it:
+            flex_times(
+                &self.flex_cols,
+                &self.col_ranges,
+                &self.active,
+                &self.f_old,
+                &mut self.gf,
+            );
             let mut work = 0.0;
-            let na = self.active.len();
-            for (j, &b) in self.active.iter().enumerate() {
-                self.f_act[j] = self.f_old[b];
-            }
-            for (i, &a) in self.active.iter().enumerate() {
-                let gf = dot(&self.flex_act[i * na..(i + 1) * na], &self.f_act);
+            for (&a, &gf) in self.active.iter().zip(&self.gf) {
                 let u_new = self.u_star[a] + gf;
                 // contact work, trapezoidal: the exact discrete work of
                 // average-acceleration Newmark
@@ -917,6 +1120,7 @@ fn mechanical_energy(omega: &[f64], q: &[f64], qd: &[f64]) -> f64 {
 pub struct LinearModal {
     coef: Vec<ModeChunk>,
     bands: Vec<Band>,
+    segs: Vec<Segment>,
     omega: Vec<f64>,
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -939,9 +1143,11 @@ impl LinearModal {
         let nm = sys.n_modes();
         let (coef, _) = mode_chunks(&sys.omega, &sys.zeta, &sys.load_patterns, dt);
         let n_pad = n_chunks(nm) * LANES;
+        let bands = bands(&sys.contact_shapes, sys.n_contact_dofs, nm);
         let mut lin = LinearModal {
+            segs: segments(&bands, coef.len()),
             coef,
-            bands: bands(&sys.contact_shapes, sys.n_contact_dofs, nm),
+            bands,
             omega: sys.omega.clone(),
             q: pad(q0, n_pad),
             qd: pad(qd0, n_pad),
@@ -963,9 +1169,12 @@ impl LinearModal {
         }
         let sums = linear_pass(
             &self.coef,
+            &self.segs,
+            &self.bands,
             lsum,
             chunks_mut(&mut self.q),
             chunks_mut(&mut self.qd),
+            &mut self.observed,
             self.track_energy,
         );
         if self.track_energy {
@@ -974,7 +1183,6 @@ impl LinearModal {
             self.energy.modal_damping_j += damp;
         }
         self.loads = next;
-        reconstruct(&self.bands, chunks(&self.q), &mut self.observed);
     }
 
     /// The observed DOFs' displacements at the current time.
@@ -1033,6 +1241,72 @@ mod tests {
             let exact = shapes[i] * f[0] + shapes[nm + i] * f[1];
             assert!((pc[i] - exact).abs() < 1e-14, "mode {i}: {} vs {exact}", pc[i]);
         }
+    }
+
+    #[test]
+    fn fused_reconstruction_equals_the_separate_pass() {
+        // 14 modes; rows 0-9 on modes 0..8 (a band of 10 rows: the wide
+        // path), rows 10-12 on modes 8..14 (3 rows: fused)
+        let nm = 14;
+        let nr = 13;
+        let mut shapes = vec![0.0; nr * nm];
+        for r in 0..nr {
+            let modes = if r < 10 { 0..8 } else { 8..nm };
+            for i in modes {
+                shapes[r * nm + i] = ((r * 7 + i * 3) % 11) as f64 * 0.1 - 0.45;
+            }
+        }
+        let b = bands(&shapes, nr, nm);
+        assert_eq!(b.len(), 2);
+        assert_eq!((b[0].rows.len(), b[1].rows.len()), (10, 3));
+        let omega: Vec<f64> = (0..nm).map(|i| 50.0 * (i + 1) as f64).collect();
+        let patterns = vec![vec![0.2; nm], vec![-0.1; nm]];
+        let (coef, _) = mode_chunks(&omega, &vec![0.01; nm], &patterns, 1e-4);
+        let segs = segments(&b, coef.len());
+        let q: Vec<f64> = (0..16)
+            .map(|i| if i < nm { 1e-3 * (i as f64 - 6.5) } else { 0.0 })
+            .collect();
+        let qd: Vec<f64> = (0..16)
+            .map(|i| if i < nm { 0.1 - 0.01 * i as f64 } else { 0.0 })
+            .collect();
+        let pc = vec![0.0; 16];
+        let (mut qs, mut qds) = (vec![0.0; 16], vec![0.0; 16]);
+        let mut u = vec![0.0; nr];
+        predict_pass(
+            &coef,
+            &segs,
+            &b,
+            chunks(&q),
+            chunks(&qd),
+            chunks(&pc),
+            [0.3, 0.7],
+            chunks_mut(&mut qs),
+            chunks_mut(&mut qds),
+            &mut u,
+        );
+        let mut separate = vec![0.0; nr];
+        reconstruct(&b, chunks(&qs), &mut separate);
+        assert_eq!(u, separate, "the fused and separate sums are the same sums");
+        for r in 0..nr {
+            let exact: f64 = (0..nm).map(|i| shapes[r * nm + i] * qs[i]).sum();
+            assert!((u[r] - exact).abs() <= 1e-15, "row {r}: {} vs {exact}", u[r]);
+        }
+        // and the portable kernel gives the same numbers as the dispatched one
+        let (mut qs2, mut qds2) = (vec![0.0; 16], vec![0.0; 16]);
+        let mut u2 = vec![0.0; nr];
+        predict_generic::<Portable>(
+            &coef,
+            &segs,
+            &b,
+            chunks(&q),
+            chunks(&qd),
+            chunks(&pc),
+            [0.3, 0.7],
+            chunks_mut(&mut qs2),
+            chunks_mut(&mut qds2),
+            &mut u2,
+        );
+        assert_eq!((qs, qds, u), (qs2, qds2, u2));
     }
 
     #[test]

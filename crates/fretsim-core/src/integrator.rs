@@ -790,6 +790,100 @@ fn flex_times(cols: &[f64], ranges: &[(usize, usize)], active: &[usize], f: &[f6
     }
 }
 
+/// Fixed data of the pseudo-force loop.
+struct PseudoForce<'a> {
+    active: &'a [usize],
+    inactive: &'a [usize],
+    cols: &'a [f64],
+    ranges: &'a [(usize, usize)],
+    offsets: &'a [usize],
+    two_dt: f64,
+    tol: f64,
+    max_iter: u32,
+}
+
+/// The pseudo-force iteration of a step from the contact-free prediction
+/// `u*`: on return the state's contact DOFs, velocities and forces are
+/// those of the step's end. Returns the iteration count, whether it hit the
+/// cap, and the contact work over the step (J). A free function over
+/// slices, so that the compiler keeps every array in registers.
+#[allow(clippy::too_many_arguments)]
+fn pseudo_force(
+    p: PseudoForce<'_>,
+    u_star: &[f64],
+    v_star: &mut [f64],
+    u_try: &mut [f64],
+    v_try: &mut [f64],
+    f_a: &mut [f64],
+    f_b: &mut [f64],
+    gf: &mut [f64],
+    u_c: &mut [f64],
+    v_c: &mut [f64],
+    f_c: &mut [f64],
+    supports: &mut [SupportContact],
+) -> (u32, bool, f64) {
+    let two_dt = p.two_dt;
+    for &a in p.active {
+        // formed once per step from the Newmark relation; the difference
+        // u* - u_n is taken outside the loop so that the iterates (and
+        // force-balance sticking forces) stay exact
+        v_star[a] = two_dt * (u_star[a] - u_c[a]) - v_c[a];
+    }
+    let (mut f_old, mut f_new) = (f_a, f_b);
+    f_old.copy_from_slice(f_c);
+    let mut iters = 0u32;
+    let mut capped = false;
+    loop {
+        iters += 1;
+        flex_times(p.cols, p.ranges, p.active, f_old, gf);
+        for (&a, &g) in p.active.iter().zip(gf.iter()) {
+            u_try[a] = u_star[a] + g;
+            v_try[a] = v_star[a] + two_dt * g;
+        }
+        for (k, s) in supports.iter_mut().enumerate() {
+            let (a, b) = (p.offsets[k], p.offsets[k + 1]);
+            s.evaluate(&u_try[a..b], &v_try[a..b], &f_old[a..b], two_dt, &mut f_new[a..b]);
+        }
+        let mut dn = 0.0;
+        let mut fnrm = 0.0;
+        for &a in p.active {
+            let d = f_new[a] - f_old[a];
+            dn += d * d;
+            fnrm += f_new[a] * f_new[a];
+        }
+        let converged = dn <= p.tol * p.tol * fnrm;
+        std::mem::swap(&mut f_old, &mut f_new);
+        if converged {
+            break;
+        }
+        if iters >= p.max_iter {
+            capped = true;
+            break;
+        }
+    }
+    // forces on DOFs no mode moves do no work and are dropped
+    for &c in p.inactive {
+        f_old[c] = 0.0;
+    }
+    // f_old holds the last evaluated force; the contact DOFs consistent
+    // with it:
+    flex_times(p.cols, p.ranges, p.active, f_old, gf);
+    let mut work = 0.0;
+    for (&a, &g) in p.active.iter().zip(gf.iter()) {
+        let u_new = u_star[a] + g;
+        // contact work, trapezoidal: the exact discrete work of
+        // average-acceleration Newmark
+        work += (u_new - u_c[a]) * 0.5 * (f_old[a] + f_c[a]);
+        u_c[a] = u_new;
+        v_c[a] = v_star[a] + two_dt * g;
+    }
+    for s in supports.iter_mut() {
+        s.commit();
+    }
+    f_c.copy_from_slice(f_old);
+    (iters, capped, work)
+}
+
 /// The modal Newmark pseudo-force integrator.
 pub struct Integrator {
     sys: ModalSystem,
@@ -1000,80 +1094,34 @@ impl Integrator {
         );
         let mut iters = 0u32;
         if !self.active.is_empty() {
-            for &a in &self.active {
-                // formed once per step from the Newmark relation; the
-                // difference u* - u_n is taken outside the loop so that the
-                // iterates (and force-balance sticking forces) stay exact
-                self.v_star[a] = two_dt * (self.u_star[a] - st.u_c[a]) - st.v_c[a];
-            }
-            self.f_old.copy_from_slice(&st.f_c);
-            loop {
-                iters += 1;
-                flex_times(
-                    &self.flex_cols,
-                    &self.col_ranges,
-                    &self.active,
-                    &self.f_old,
-                    &mut self.gf,
-                );
-                for (&a, &gf) in self.active.iter().zip(&self.gf) {
-                    self.u_try[a] = self.u_star[a] + gf;
-                    self.v_try[a] = self.v_star[a] + two_dt * gf;
-                }
-                for (k, s) in supports.iter_mut().enumerate() {
-                    let (a, b) = (self.offsets[k], self.offsets[k + 1]);
-                    s.evaluate(
-                        &self.u_try[a..b],
-                        &self.v_try[a..b],
-                        &self.f_old[a..b],
-                        two_dt,
-                        &mut self.f_new[a..b],
-                    );
-                }
-                let mut dn = 0.0;
-                let mut fnrm = 0.0;
-                for &a in &self.active {
-                    let d = self.f_new[a] - self.f_old[a];
-                    dn += d * d;
-                    fnrm += self.f_new[a] * self.f_new[a];
-                }
-                let converged = dn <= self.tol * self.tol * fnrm;
-                std::mem::swap(&mut self.f_old, &mut self.f_new);
-                if converged {
-                    break;
-                }
-                if iters >= self.max_iter {
-                    self.stats.capped_steps += 1;
-                    break;
-                }
-            }
-            // forces on DOFs no mode moves do no work and are dropped
-            for &c in &self.inactive {
-                self.f_old[c] = 0.0;
-            }
-            // f_old holds the last evaluated force; the contact DOFs
-            // consistent with it:
-            flex_times(
-                &self.flex_cols,
-                &self.col_ranges,
-                &self.active,
-                &self.f_old,
+            let out = pseudo_force(
+                PseudoForce {
+                    active: &self.active,
+                    inactive: &self.inactive,
+                    cols: &self.flex_cols,
+                    ranges: &self.col_ranges,
+                    offsets: &self.offsets,
+                    two_dt,
+                    tol: self.tol,
+                    max_iter: self.max_iter,
+                },
+                &self.u_star,
+                &mut self.v_star,
+                &mut self.u_try,
+                &mut self.v_try,
+                &mut self.f_old,
+                &mut self.f_new,
                 &mut self.gf,
+                &mut st.u_c,
+                &mut st.v_c,
+                &mut st.f_c,
+                supports,
             );
-            let mut work = 0.0;
-            for (&a, &gf) in self.active.iter().zip(&self.gf) {
-                let u_new = self.u_star[a] + gf;
-                // contact work, trapezoidal: the exact discrete work of
-                // average-acceleration Newmark
-                work += (u_new - st.u_c[a]) * 0.5 * (self.f_old[a] + st.f_c[a]);
-                st.u_c[a] = u_new;
-                st.v_c[a] = self.v_star[a] + two_dt * gf;
+            iters = out.0;
+            if out.1 {
+                self.stats.capped_steps += 1;
             }
-            self.energy.contact_work_j += work;
-            for s in supports.iter_mut() {
-                s.commit();
-            }
-            st.f_c.copy_from_slice(&self.f_old);
+            self.energy.contact_work_j += out.2;
         }
         let sums = update_pass(
             &self.coef,

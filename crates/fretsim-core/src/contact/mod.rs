@@ -316,20 +316,42 @@ impl SupportContact {
                 })
             }
         };
-        for s in 0..n_surf {
-            match self.model {
-                ContactModel::Point => self.point_normal(s, u, v, f),
-                ContactModel::FiniteWidth {
-                    gap_stiffness_n_per_m2, ..
-                } => self.width_normal(s, gap_stiffness_n_per_m2, pcn_free, u, v, f),
+        match self.model {
+            ContactModel::Point => {
+                for s in 0..n_surf {
+                    self.point_normal(s, u, v, f);
+                }
+            }
+            ContactModel::FiniteWidth {
+                gap_stiffness_n_per_m2, ..
+            } => {
+                // lateral DOFs of each side's element, once for all surfaces:
+                // [uy, uz, sy, sz] at its first and second node
+                let mut lat = [[0.0; 8]; 2];
+                for (l, side) in lat.iter_mut().zip(&self.sides) {
+                    let o0 = side.node0 * DOF_PER_NODE;
+                    let nodal = &u[o0..o0 + 2 * DOF_PER_NODE];
+                    for k in 0..2 {
+                        let d = &nodal[k * DOF_PER_NODE..(k + 1) * DOF_PER_NODE];
+                        l[4 * k..4 * k + 4].copy_from_slice(&[
+                            d[Dof::Uy as usize],
+                            d[Dof::Uz as usize],
+                            d[Dof::Sy as usize],
+                            d[Dof::Sz as usize],
+                        ]);
+                    }
+                }
+                for s in 0..n_surf {
+                    self.width_normal(s, gap_stiffness_n_per_m2, pcn_free, &lat, u, v, f);
+                }
             }
         }
         // friction: known forces first, then the joint stick solve
         for k in 0..self.outputs.len() {
-            let out = self.outputs[k];
-            if out.normal_n <= 0.0 {
+            if self.outputs[k].normal_n <= 0.0 {
                 continue;
             }
+            let out = self.outputs[k];
             let rows = &self.rows[k];
             let vs = [dot(&rows[0][..nd], v), dot(&rows[1][..nd], v)];
             let pos = [dot(&rows[0][..nd], u), dot(&rows[1][..nd], u)];
@@ -408,8 +430,7 @@ impl SupportContact {
             let (force, sticking) = friction::resolve_stick(&self.friction, fn_n, [lambda[2 * c], lambda[2 * c + 1]]);
             self.outputs[k].friction_n = force;
             self.outputs[k].sticking = sticking;
-            let rows = self.rows[k];
-            add_rows(&rows, force, &mut f[..nd]);
+            add_rows(&self.rows[k], force, &mut f[..nd]);
         }
     }
 
@@ -472,11 +493,29 @@ impl SupportContact {
             slope: [0.0, 1.0, 0.0, 0.0],
             linear: [1.0, 0.0],
         };
-        self.rows[s] = kinematic_rows(&w, o, n, self.radius);
+        kinematic_rows(
+            &w,
+            o,
+            n,
+            self.radius,
+            self.nodes.len() * DOF_PER_NODE,
+            &mut self.rows[s],
+        );
     }
 
-    /// Finite-width model normal forces on surface `s`, both sides.
-    fn width_normal(&mut self, s: usize, kg: f64, pcn_free: bool, u: &[f64], v: &[f64], f: &mut [f64]) {
+    /// Finite-width model normal forces on surface `s`, both sides; `lat`
+    /// holds each side's lateral DOFs (see [`SupportContact::evaluate`]).
+    #[allow(clippy::too_many_arguments)]
+    fn width_normal(
+        &mut self,
+        s: usize,
+        kg: f64,
+        pcn_free: bool,
+        lat: &[[f64; 8]; 2],
+        u: &[f64],
+        v: &[f64],
+        f: &mut [f64],
+    ) {
         for si in 0..self.sides.len() {
             let side = self.sides[si];
             let o0 = side.node0 * DOF_PER_NODE;
@@ -502,13 +541,20 @@ impl SupportContact {
             // the displacement along n is a cubic on the element whose
             // Bezier control points bound it: below the clearance, neither
             // edge nor segment contact is possible on this side
-            let dn = |o: usize, d: Dof| n[0] * u[o + d as usize] + n[1] * u[o + (d as usize + 1)];
-            let (w0, s0, w1, s1) = (dn(o0, Dof::Uy), dn(o0, Dof::Sy), dn(o1, Dof::Uy), dn(o1, Dof::Sy));
+            let l = &lat[si];
+            let (w0, s0, w1, s1) = (
+                n[0] * l[0] + n[1] * l[1],
+                n[0] * l[2] + n[1] * l[3],
+                n[0] * l[4] + n[1] * l[5],
+                n[0] * l[6] + n[1] * l[7],
+            );
             let third = side.le / 3.0;
-            if w0.max(w1).max(w0 + third * s0).max(w1 - third * s1) <= c {
+            // (plain comparisons: a NaN never skips, so it reaches the checks)
+            if w0 <= c && w1 <= c && w0 + third * s0 <= c && w1 - third * s1 <= c {
                 continue;
             }
             let el = local_element(side.le, u, v, o0, n);
+            let nd = self.nodes.len() * DOF_PER_NODE;
             // slots are laid out
             // [segment left, segment right, edge left, edge right]
             let lr = if side.outward < 0.0 { 0 } else { 1 };
@@ -527,7 +573,7 @@ impl SupportContact {
                     energy_j: e.energy_j,
                     ..SlotOutput::default()
                 };
-                self.rows[k] = kinematic_rows(&e.weights, o0, n, self.radius);
+                kinematic_rows(&e.weights, o0, n, self.radius, nd, &mut self.rows[k]);
             } else if let Some(sg) = segment::segment_load(&el, c, kg, self.alpha, side.xi_lo, side.xi_hi) {
                 let k = base + lr;
                 add_local(&sg.nodal, o0, n, f);
@@ -538,7 +584,7 @@ impl SupportContact {
                     length_m: sg.length_m,
                     ..SlotOutput::default()
                 };
-                self.rows[k] = kinematic_rows(&sg.weights, o0, n, self.radius);
+                kinematic_rows(&sg.weights, o0, n, self.radius, nd, &mut self.rows[k]);
             }
         }
     }
@@ -594,10 +640,13 @@ fn add_local(nodal: &[f64; 12], o0: usize, n: [f64; 2], f: &mut [f64]) {
 
 /// Sliding-velocity rows `[v_t, v_a]` of a contact whose load distribution
 /// weights over the element starting at support-local offset `o0` are `w`
-/// (see the module docs for the surface-offset terms).
-fn kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64) -> KinematicRows {
+/// (see the module docs for the surface-offset terms), written over the
+/// support's `nd` DOFs of `rows`.
+fn kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64, nd: usize, rows: &mut KinematicRows) {
     let t = [-n[1], n[0]];
-    let mut rows = [[0.0; MAX_SUPPORT_DOFS]; 2];
+    for r in rows.iter_mut() {
+        r[..nd].iter_mut().for_each(|x| *x = 0.0);
+    }
     for k in 0..2 {
         let o = o0 + k * DOF_PER_NODE;
         if o + DOF_PER_NODE > MAX_SUPPORT_DOFS {
@@ -620,5 +669,4 @@ fn kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64) -> Kinem
         rows[1][o + Dof::Sy as usize] -= radius * ss * n[0];
         rows[1][o + Dof::Sz as usize] -= radius * ss * n[1];
     }
-    rows
 }

@@ -9,7 +9,7 @@ use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
 
 const KG: f64 = 2e8;
 
-fn cantilever(model: ContactModel, clearance_ratio: f64, duration_s: f64) -> Case {
+fn cantilever(model: ContactModel, clearance_ratio: f64, duration_s: f64, seed: u64) -> Case {
     let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
     let mut sup = canonical::support(node, canonical::flat_bar_pair(0.0), model);
     sup.friction = Friction::ForceBalance {
@@ -17,7 +17,7 @@ fn cantilever(model: ContactModel, clearance_ratio: f64, duration_s: f64) -> Cas
         mu_dynamic: 0.1,
         v0_m_per_s: 1e-4,
     };
-    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, duration_s, 11);
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, duration_s, seed);
     case.solver.transient_s = 0.3;
     set_clearance_ratio(&mut case, clearance_ratio);
     case
@@ -53,43 +53,95 @@ fn frms(r: &SimulationResult, t: &str) -> f64 {
 #[test]
 fn narrow_support_approaches_the_single_point_model() {
     let d = canonical::HWD05_OD_M;
-    // the limit holds for the same total stiffness, K_g w = K; 3 s records
-    // (the impacting response scatters by about 10 % between short records)
-    let point = run(&cantilever(ContactModel::Point, 0.1, 3.0));
+    // the limit holds for the same total stiffness, K_g w = K; the two
+    // models are nearly the same system, but the impacting response is
+    // chaotic and scatters by about 10 % between short records, so the
+    // comparison is of sums over two seeds of 3 s
     let w = 0.05 * d;
-    let narrow = run(&cantilever(width(w, 1e6 / w), 0.1, 3.0));
-    let (fp, fw) = (
-        point.supports[0].total.rms_impact_force_n,
-        narrow.supports[0].total.rms_impact_force_n,
-    );
+    let (mut fp, mut fw) = (0.0, 0.0);
+    for seed in [11, 12] {
+        let point = run(&cantilever(ContactModel::Point, 0.1, 3.0, seed));
+        let narrow = run(&cantilever(width(w, 1e6 / w), 0.1, 3.0, seed));
+        let (p, n) = (
+            point.supports[0].total.rms_impact_force_n,
+            narrow.supports[0].total.rms_impact_force_n,
+        );
+        eprintln!("seed {seed}: w/D = 0.05: F_rms {n:.4e} N vs point {p:.4e} N");
+        fp += p;
+        fw += n;
+    }
     let rel = (fw - fp).abs() / fp;
-    eprintln!(
-        "w/D = 0.05: F_rms {fw:.4e} N vs point {fp:.4e} N ({:.1} %)",
-        rel * 100.0
-    );
+    eprintln!("w/D = 0.05 over two seeds: {:.1} %", rel * 100.0);
     assert!(fp > 0.0 && rel < 0.10, "finite width {fw} vs point {fp}");
+}
+
+/// The paper's set-up of the cantilever: a rhomboid lattice (bar normals
+/// at 30, 150, 210 and 330 degrees) with the static drag of Cd = 1
+/// pressing the tube onto the two downstream bars, C/d_rsi = 0.2, 1.5 s.
+fn paper_lattice(model: ContactModel, seed: u64) -> Case {
+    let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
+    let bars = [30.0f64, 150.0, 210.0, 330.0]
+        .iter()
+        .map(|a| Bar {
+            normal_angle_rad: a.to_radians(),
+            clearance_m: 0.0,
+        })
+        .collect();
+    let mut sup = canonical::support(node, SupportGeometry::Bars(bars), model);
+    sup.friction = Friction::ForceBalance {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        v0_m_per_s: 1e-4,
+    };
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, 1.5, seed);
+    case.solver.transient_s = 0.3;
+    let flow = canonical::hwd05_flow();
+    if let ForcingSource::Turbulence {
+        static_drag_n_per_m, ..
+    } = &mut case.excitation.source
+    {
+        // 0.5 rho U^2 D Cd with Cd = 1
+        *static_drag_n_per_m = 0.5 * flow.density_kg_per_m3 * flow.velocity_m_per_s.powi(2) * flow.diameter_m;
+    }
+    set_clearance_ratio(&mut case, 0.2);
+    case
 }
 
 #[test]
 fn segment_plus_edge_force_is_close_to_the_single_point_force() {
-    let point = run(&cantilever(ContactModel::Point, 0.2, 1.5));
-    let wide = run(&cantilever(width(0.015, KG), 0.2, 1.5));
-    let fp = point.supports[0].total.rms_impact_force_n;
-    let fw = wide.supports[0].total.rms_impact_force_n;
-    let rel = (fw - fp).abs() / fp;
-    eprintln!(
-        "w = 15 mm: segment {:.4e} N, edge {:.4e} N, total {fw:.4e} N; point {fp:.4e} N ({:.1} %)",
-        frms(&wide, "segment"),
-        frms(&wide, "edge"),
-        rel * 100.0
-    );
-    assert!(frms(&wide, "edge") > 0.0, "edge contact expected at C/d_rsi = 0.2");
-    assert!(rel < 0.15, "finite width {fw} vs point {fp}");
+    // flat-bar pair normal to the lift, no static drag, C/d_rsi = 0.2: the
+    // tube impacts both bars and edge contact occurs. The impacting response
+    // scatters by 10-20 % between seeds of short records, so the comparison
+    // is of the mean over four seeds of 3 s (per seed the finite-width
+    // force is 6-17 % above the point one, 10 % on average). In the paper's
+    // lattice with static drag (see `paper_lattice`) the tube rests on the
+    // downstream bars, segment contact only, and the two models agree
+    // within 2.5 %.
+    let (mut sp, mut sw, mut se) = (0.0, 0.0, 0.0);
+    for seed in [11, 12, 13, 14] {
+        let point = run(&cantilever(ContactModel::Point, 0.2, 3.0, seed));
+        let wide = run(&cantilever(width(0.015, KG), 0.2, 3.0, seed));
+        let fp = point.supports[0].total.rms_impact_force_n;
+        let fw = wide.supports[0].total.rms_impact_force_n;
+        eprintln!(
+            "seed {seed}: w = 15 mm: segment {:.4e} N, edge {:.4e} N, total {fw:.4e} N; point {fp:.4e} N (ratio {:.3})",
+            frms(&wide, "segment"),
+            frms(&wide, "edge"),
+            fw / fp
+        );
+        sp += fp;
+        sw += fw;
+        se += frms(&wide, "edge");
+    }
+    let rel = (sw - sp).abs() / sp;
+    eprintln!("mean over seeds: finite width / point = {:.3}", sw / sp);
+    assert!(se > 0.0, "edge contact expected at C/d_rsi = 0.2");
+    assert!(rel < 0.15, "finite width {sw} vs point {sp} (sums over seeds)");
 }
 
 #[test]
 fn zero_clearance_gives_segment_contact_only() {
-    let r = run(&cantilever(width(0.015, KG), 0.0, 1.5));
+    let r = run(&cantilever(width(0.015, KG), 0.0, 1.5, 11));
     let s = &r.supports[0];
     let (seg, edge) = (&s.by_type["segment"], &s.by_type["edge"]);
     eprintln!(
@@ -103,43 +155,18 @@ fn zero_clearance_gives_segment_contact_only() {
 
 #[test]
 fn gap_stiffness_has_a_weak_effect_on_the_impact_force() {
-    // the paper's set-up: a rhomboid lattice (bar normals at 30, 150, 210
-    // and 330 degrees) with the static drag of Cd = 1 pressing the tube onto
-    // the two downstream bars, C/d_rsi = 0.2, the edge spring at its default;
-    // HWD05 report +3.7 % for K_g 1e8 -> 5e8 N/m^2 (measured here: +4.7 to
-    // +5.2 % over four seeds of 2 s records). A flat-bar pair without static drag is an
+    // the paper's set-up with the edge spring at its default; HWD05 report
+    // +3.7 % for K_g 1e8 -> 5e8 N/m^2 (measured here: +4.3 to +5.2 % over
+    // four seeds). A flat-bar pair without static drag is an
     // impact-dominated regime where the r.m.s. force grows with stiffness
     // (+2 to +30 % between seeds there).
-    let f = |kg: f64, seed: u64| {
-        let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
-        let bars = [30.0f64, 150.0, 210.0, 330.0]
-            .iter()
-            .map(|a| Bar {
-                normal_angle_rad: a.to_radians(),
-                clearance_m: 0.0,
-            })
-            .collect();
-        let mut sup = canonical::support(node, SupportGeometry::Bars(bars), width(0.015, kg));
-        sup.friction = Friction::ForceBalance {
-            mu_static: 0.1,
-            mu_dynamic: 0.1,
-            v0_m_per_s: 1e-4,
-        };
-        let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, 1.5, seed);
-        case.solver.transient_s = 0.3;
-        let flow = canonical::hwd05_flow();
-        if let ForcingSource::Turbulence {
-            static_drag_n_per_m, ..
-        } = &mut case.excitation.source
-        {
-            // 0.5 rho U^2 D Cd with Cd = 1
-            *static_drag_n_per_m = 0.5 * flow.density_kg_per_m3 * flow.velocity_m_per_s.powi(2) * flow.diameter_m;
-        }
-        set_clearance_ratio(&mut case, 0.2);
-        run(&case).supports[0].total.rms_impact_force_n
-    };
     for seed in [11, 12] {
-        let (a, b) = (f(1e8, seed), f(5e8, seed));
+        let f = |kg: f64| {
+            run(&paper_lattice(width(0.015, kg), seed)).supports[0]
+                .total
+                .rms_impact_force_n
+        };
+        let (a, b) = (f(1e8), f(5e8));
         let rel = (b - a).abs() / a;
         eprintln!(
             "seed {seed}: K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:.1} %)",
@@ -177,7 +204,7 @@ fn two_span_tube_shows_segment_contact_only() {
 fn friction_power_equals_mu_times_normal_work_rate_while_sliding() {
     // velocity-limited friction with a tiny V0: the friction force is
     // mu Fn against the sliding velocity at every sliding instant
-    let mut case = cantilever(width(0.015, KG), 0.2, 1.5);
+    let mut case = cantilever(width(0.015, KG), 0.2, 1.5, 11);
     case.supports[0].friction = Friction::VelocityLimited {
         mu: 0.1,
         v0_m_per_s: 1e-8,
@@ -201,7 +228,7 @@ fn friction_power_equals_mu_times_normal_work_rate_while_sliding() {
 #[test]
 fn rigid_support_limits_clamped_and_pinned() {
     let peak = |w: f64| {
-        let mut case = cantilever(width(w, 2e11), 0.0, 1.5);
+        let mut case = cantilever(width(w, 2e11), 0.0, 1.5, 11);
         case.supports[0].friction = Friction::None;
         case.supports[0].contact_stiffness_n_per_m = 1e9;
         case.solver.dt_s = Some(2e-6);

@@ -101,6 +101,8 @@ pub struct State {
     pub loads: [f64; MAX_LOAD_PATTERNS],
     /// Modal contact force at this time (`phi_c^T f_c`), laid out as `q`.
     pub p_contact: Vec<f64>,
+    /// `p_contact` is zero (no contact force at this time).
+    free: bool,
 }
 
 /// Counters of the pseudo-force iteration.
@@ -626,6 +628,21 @@ fn finish_generic<S: Lanes, const E: bool>(
     [S::hsum(acc[0]), S::hsum(acc[1]), S::hsum(acc[2])]
 }
 
+/// The energy partial sums of [`finish_generic`] from the states at both
+/// ends of a step.
+#[inline(always)]
+fn energy_generic<S: Lanes>(coef: &[ModeChunk], q_new: &[V], q_old: &[V], qd_new: &[V], qd_old: &[V]) -> [f64; 3] {
+    let mut acc = [S::splat(0.0); 3];
+    for ((((k, qn), q), qdn), qd) in coef.iter().zip(q_new).zip(q_old).zip(qd_new).zip(qd_old) {
+        let dq = S::sub(S::load(qn), S::load(q));
+        energy_terms::<S>(k, dq, S::add(S::load(qdn), S::load(qd)), &mut acc);
+    }
+    [S::hsum(acc[0]), S::hsum(acc[1]), S::hsum(acc[2])]
+}
+
+dispatch!(energy_pass, energy_avx, energy_generic,
+    (coef: &[ModeChunk], q_new: &[V], q_old: &[V], qd_new: &[V], qd_old: &[V]) -> [f64; 3]);
+
 /// Projection of the converged contact force and the modal update.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
@@ -816,6 +833,7 @@ fn pseudo_force(
     v_try: &mut [f64],
     f_a: &mut [f64],
     f_b: &mut [f64],
+    f_last: &mut [f64],
     gf: &mut [f64],
     u_c: &mut [f64],
     v_c: &mut [f64],
@@ -830,7 +848,12 @@ fn pseudo_force(
         v_star[a] = two_dt * (u_star[a] - u_c[a]) - v_c[a];
     }
     let (mut f_old, mut f_new) = (f_a, f_b);
-    f_old.copy_from_slice(f_c);
+    // first iterate: the force extrapolated from the last two steps where
+    // it acted at both, else the last step's force
+    for ((g, &f), &fp) in f_old.iter_mut().zip(f_c.iter()).zip(f_last.iter()) {
+        *g = if f != 0.0 && fp != 0.0 { f + (f - fp) } else { f };
+    }
+    f_last.copy_from_slice(f_c);
     let mut iters = 0u32;
     let mut capped = false;
     loop {
@@ -921,6 +944,8 @@ pub struct Integrator {
     v_try: Vec<f64>,
     f_old: Vec<f64>,
     f_new: Vec<f64>,
+    /// Converged contact force of the step before the current state's.
+    f_last: Vec<f64>,
     offsets: Vec<usize>,
 }
 
@@ -1006,6 +1031,7 @@ impl Integrator {
             v_try: vec![0.0; nc],
             f_old: vec![0.0; nc],
             f_new: vec![0.0; nc],
+            f_last: vec![0.0; nc],
             offsets,
             sys,
         }
@@ -1047,6 +1073,7 @@ impl Integrator {
             qd: pad(&qd0, self.n_pad),
             loads: loads_of(loads0),
             p_contact: vec![0.0; self.n_pad],
+            free: true,
         };
         reconstruct(&self.bands, chunks(&st.q), &mut st.u_c);
         reconstruct(&self.bands, chunks(&st.qd), &mut st.v_c);
@@ -1066,6 +1093,7 @@ impl Integrator {
             st.f_c[c] = 0.0;
         }
         project_bands(&self.bands, &st.f_c, chunks_mut(&mut st.p_contact));
+        st.free = st.f_c.iter().all(|&x| x == 0.0);
         st
     }
 
@@ -1111,6 +1139,7 @@ impl Integrator {
                 &mut self.v_try,
                 &mut self.f_old,
                 &mut self.f_new,
+                &mut self.f_last,
                 &mut self.gf,
                 &mut st.u_c,
                 &mut st.v_c,
@@ -1123,17 +1152,37 @@ impl Integrator {
             }
             self.energy.contact_work_j += out.2;
         }
-        let sums = update_pass(
-            &self.coef,
-            &self.bands,
-            &st.f_c,
-            chunks(&self.q_star),
-            chunks(&self.qd_star),
-            chunks_mut(&mut st.p_contact),
-            chunks_mut(&mut st.q),
-            chunks_mut(&mut st.qd),
-            self.track_energy,
-        );
+        let free = st.f_c.iter().all(|&x| x == 0.0);
+        let sums = if free && st.free {
+            // no contact force at either end of the step: y = y*, and
+            // p_contact stays zero
+            std::mem::swap(&mut st.q, &mut self.q_star);
+            std::mem::swap(&mut st.qd, &mut self.qd_star);
+            if self.track_energy {
+                energy_pass(
+                    &self.coef,
+                    chunks(&st.q),
+                    chunks(&self.q_star),
+                    chunks(&st.qd),
+                    chunks(&self.qd_star),
+                )
+            } else {
+                [0.0; 3]
+            }
+        } else {
+            update_pass(
+                &self.coef,
+                &self.bands,
+                &st.f_c,
+                chunks(&self.q_star),
+                chunks(&self.qd_star),
+                chunks_mut(&mut st.p_contact),
+                chunks_mut(&mut st.q),
+                chunks_mut(&mut st.qd),
+                self.track_energy,
+            )
+        };
+        st.free = free;
         if self.track_energy {
             let (input, damp) = step_energy(sums, lsum);
             self.energy.input_j += input;

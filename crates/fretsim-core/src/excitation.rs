@@ -266,6 +266,28 @@ impl CompensatedSum {
     }
 }
 
+/// `sum x_i^2`: plain sums over blocks of 1024 values in four partial sums
+/// (relative error below 1e-13), compensated over the blocks.
+fn sum_of_squares(x: &[f64]) -> f64 {
+    let mut total = CompensatedSum::default();
+    for block in x.chunks(1024) {
+        let mut acc = [0.0f64; 4];
+        let quads = block.chunks_exact(4);
+        let rest = quads.remainder();
+        for q in quads {
+            for k in 0..4 {
+                acc[k] += q[k] * q[k];
+            }
+        }
+        let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for v in rest {
+            s += v * v;
+        }
+        total.add(s);
+    }
+    total.value()
+}
+
 /// Simpson rule on `[a, b]` with `2 m` intervals.
 fn composite_simpson<G: Fn(f64) -> f64>(g: &G, a: f64, b: f64, m: usize) -> f64 {
     let n = 2 * m;
@@ -674,11 +696,7 @@ pub fn synthesise_with(
     }
     drop(spec);
 
-    let mut sq = CompensatedSum::default();
-    for &x in &samples {
-        sq.add(x * x);
-    }
-    let record_variance = sq.value() / n as f64;
+    let record_variance = sum_of_squares(&samples) / n as f64;
     let tol = PARSEVAL_REL_TOL * target_variance + f64::MIN_POSITIVE;
     let ok =
         target_variance.is_finite() && record_variance.is_finite() && (record_variance - target_variance).abs() <= tol;
@@ -887,6 +905,25 @@ impl HistoryCursor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blocked_sum_of_squares_matches_the_compensated_sum() {
+        // 1e6 values spanning six decades, an awkward length
+        let x: Vec<f64> = (0..1_000_003)
+            .map(|i| {
+                let t = i as f64;
+                (t * 0.618).sin() * 10f64.powi((i % 7) - 3)
+            })
+            .collect();
+        let mut exact = CompensatedSum::default();
+        for v in &x {
+            exact.add(v * v);
+        }
+        let (a, b) = (sum_of_squares(&x), exact.value());
+        assert!((a - b).abs() <= 1e-13 * b, "{a} vs {b}");
+        assert_eq!(sum_of_squares(&[]), 0.0);
+        assert_eq!(sum_of_squares(&[3.0, 4.0]), 25.0);
+    }
 
     /// The paper's air flow.
     fn air() -> FlowConditions {

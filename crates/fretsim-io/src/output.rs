@@ -93,10 +93,25 @@ pub fn summary_json(result: &SimulationResult, seed: u64, case: Value, case_file
     Ok(Value::Object(doc))
 }
 
-/// Write `psd.csv`: frequency and the lift/drag displacement PSD of every
-/// support (m^2/Hz).
-pub fn write_psd(path: &Path, names: &[String], psd: &PsdTable) -> Result<(), OutputError> {
-    let mut s = String::from("frequency_hz");
+/// The first line of every CSV output: a `#` comment naming the fretsim
+/// version, the case and its file, and the seed (`summary.json` next to it
+/// holds the resolved case). CSV readers skip it as a comment (pandas
+/// `comment="#"`, numpy `loadtxt`, gnuplot).
+pub fn csv_provenance(case_name: &str, case_file: &str, seed: u64) -> String {
+    let clean = |t: &str| t.replace(['\n', '\r'], " ");
+    format!(
+        "# fretsim {}; case \"{}\" from {}; seed {seed}; resolved case in summary.json\n",
+        fretsim_core::VERSION,
+        clean(case_name),
+        clean(case_file)
+    )
+}
+
+/// Write `psd.csv`: the [`csv_provenance`] line, then frequency and the
+/// lift/drag displacement PSD of every support (m^2/Hz).
+pub fn write_psd(path: &Path, provenance: &str, names: &[String], psd: &PsdTable) -> Result<(), OutputError> {
+    let mut s = String::from(provenance);
+    s.push_str("frequency_hz");
     for n in names {
         s.push_str(&format!(",{n}_y_m2_per_hz,{n}_z_m2_per_hz"));
     }
@@ -117,7 +132,7 @@ pub fn write_psd(path: &Path, names: &[String], psd: &PsdTable) -> Result<(), Ou
 
 /// Streams the time history at the output stride to `timeseries.csv`.
 ///
-/// Columns: `time_s`, then per support `NAME_y_m`, `NAME_z_m` (PCN
+/// The first line is the [`csv_provenance`] comment. Columns: `time_s`, then per support `NAME_y_m`, `NAME_z_m` (PCN
 /// displacement), and per contact type of the support
 /// `NAME_fn_TYPE_N` (normal force), `NAME_ff_TYPE_N` (friction force
 /// magnitude); finite-width supports add `NAME_b_m` (segment contact
@@ -134,12 +149,13 @@ pub struct TimeseriesWriter {
 
 impl TimeseriesWriter {
     /// Open `path` (under a temporary name) for supports with these names
-    /// and contact-type lists.
-    pub fn create(path: &Path, supports: &[(String, Vec<ContactType>)]) -> Result<Self, OutputError> {
+    /// and contact-type lists; `provenance` is the first line.
+    pub fn create(path: &Path, provenance: &str, supports: &[(String, Vec<ContactType>)]) -> Result<Self, OutputError> {
         let tmp = temporary_path(path);
         let f = File::create(&tmp).map_err(io_err(&tmp))?;
         let mut out = BufWriter::with_capacity(1 << 20, f);
-        let mut header = String::from("time_s");
+        let mut header = String::from(provenance);
+        header.push_str("time_s");
         for (n, types) in supports {
             header.push_str(&format!(",{n}_y_m,{n}_z_m"));
             for t in types {

@@ -227,8 +227,9 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
     let case = &loaded.case;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
     let ts_path = out.join("timeseries.csv");
+    let provenance = output::csv_provenance(&case.name, &path.display().to_string(), case.seed);
     let mut writer = if case.solver.output_stride > 0 {
-        TimeseriesWriter::create(&ts_path, &contact_types(case))?
+        TimeseriesWriter::create(&ts_path, &provenance, &contact_types(case))?
     } else {
         TimeseriesWriter::disabled()
     };
@@ -275,7 +276,7 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
     };
     writer.finish(true)?;
     let names: Vec<String> = case.supports.iter().map(|s| s.name.clone()).collect();
-    output::write_psd(&out.join("psd.csv"), &names, &result.psd)?;
+    output::write_psd(&out.join("psd.csv"), &provenance, &names, &result.psd)?;
     output::write_atomic(
         &out.join("summary.json"),
         serde_json::to_string_pretty(&doc)?.as_bytes(),

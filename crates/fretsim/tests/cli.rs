@@ -306,10 +306,20 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
     assert!(s["by_type"]["edge"]["rms_impact_force_N"].is_number());
     assert!(s["dimensionless"]["width_over_diameter"].is_number());
     let ts = std::fs::read_to_string(dir.join("a/timeseries.csv")).unwrap();
+    let mut lines = ts.lines();
+    let first = lines.next().unwrap();
+    let version = env!("CARGO_PKG_VERSION");
     assert!(
-        ts.starts_with("time_s,tip_y_m,tip_z_m,tip_fn_segment_N,tip_ff_segment_N,tip_fn_edge_N,tip_ff_edge_N,tip_b_m")
+        first.starts_with(&format!("# fretsim {version}; case ")) && first.contains("; seed 1;"),
+        "provenance line: {first}"
     );
-    assert!(dir.join("a/psd.csv").exists());
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("time_s,tip_y_m,tip_z_m,tip_fn_segment_N,tip_ff_segment_N,tip_fn_edge_N,tip_ff_edge_N,tip_b_m"));
+    let psd = std::fs::read_to_string(dir.join("a/psd.csv")).unwrap();
+    assert_eq!(psd.lines().next(), Some(first), "psd.csv carries the same provenance");
+    assert!(psd.lines().nth(1).unwrap().starts_with("frequency_hz,tip_y_m2_per_hz"));
     assert!(!dir.join("a/summary.json.tmp").exists());
     // a different seed gives a different record
     let text = std::fs::read_to_string(&case).unwrap().replace("seed = 1", "seed = 2");

@@ -12,7 +12,8 @@
 //! 4. the nonlinear run with the supports, statistics accumulated while
 //!    stepping, observers called at the output stride.
 //!
-//! Steps 3 and 4 are independent and run on two threads when allowed; the
+//! With two threads allowed, the lift and drag records of step 2 are
+//! synthesised at the same time, and steps 3 and 4 run side by side; the
 //! numbers do not depend on the thread count.
 
 use crate::case::{Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
@@ -292,6 +293,53 @@ pub struct ForcingRecords {
 
 /// Build the forcing records for `n_steps + 1` instants.
 pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, SimulationError> {
+    forcing_records_with(case, prep, 1)
+}
+
+/// One synthesised record of `n` samples: samples, target variance and
+/// relative Parseval error (0 for an absent spectrum).
+#[allow(clippy::too_many_arguments)]
+fn synthesised(
+    planner: &mut excitation::RealFftPlanner<f64>,
+    spectrum: &Option<Spectrum>,
+    case: &Case,
+    n: usize,
+    dt: f64,
+    fmax: f64,
+    stream: u64,
+) -> Result<(Vec<f64>, f64, f64), SimulationError> {
+    match spectrum {
+        None => Ok((vec![0.0; n], 0.0, 0.0)),
+        Some(sp) => {
+            // synthesise a record of a fast FFT length (2^a 3^b 5^c 7^d) and
+            // keep the first n samples; Parseval is checked on the whole
+            // synthesised record
+            let r = excitation::synthesise_with(
+                planner,
+                sp,
+                &case.excitation.flow,
+                excitation::fast_fft_length(n),
+                dt,
+                fmax,
+                case.seed,
+                stream,
+            )?;
+            let perr = if r.target_variance > 0.0 {
+                (r.record_variance - r.target_variance).abs() / r.target_variance
+            } else {
+                0.0
+            };
+            let mut samples = r.samples;
+            samples.truncate(n);
+            Ok((samples, r.target_variance, perr))
+        }
+    }
+}
+
+/// [`forcing_records`] with up to `threads` threads: with two or more,
+/// lift and drag are synthesised at the same time (each stream is
+/// independent of the other, so the records do not depend on it).
+pub fn forcing_records_with(case: &Case, prep: &Prepared, threads: usize) -> Result<ForcingRecords, SimulationError> {
     let n = prep.n_steps + 1;
     let dt = prep.dt_s;
     let flow = case.excitation.flow;
@@ -303,37 +351,21 @@ pub fn forcing_records(case: &Case, prep: &Prepared) -> Result<ForcingRecords, S
             ..
         } => {
             let fmax = prep.max_frequency_hz;
-            let mut perr: f64 = 0.0;
-            // lift and drag have the same length: one FFT plan
-            let mut planner = excitation::RealFftPlanner::new();
-            let mut synth = |s: &Option<Spectrum>, stream: u64| -> Result<(Vec<f64>, f64), SimulationError> {
-                match s {
-                    None => Ok((vec![0.0; n], 0.0)),
-                    Some(sp) => {
-                        // synthesise a record of a fast FFT length (2^a 3^b 5^c 7^d)
-                        // and keep the first n samples; Parseval is checked on the
-                        // whole synthesised record
-                        let r = excitation::synthesise_with(
-                            &mut planner,
-                            sp,
-                            &flow,
-                            excitation::fast_fft_length(n),
-                            dt,
-                            fmax,
-                            case.seed,
-                            stream,
-                        )?;
-                        if r.target_variance > 0.0 {
-                            perr = perr.max((r.record_variance - r.target_variance).abs() / r.target_variance);
-                        }
-                        let mut samples = r.samples;
-                        samples.truncate(n);
-                        Ok((samples, r.target_variance))
-                    }
-                }
+            let (lift_r, drag_r) = if threads > 1 && lift.is_some() && drag.is_some() {
+                std::thread::scope(|s| {
+                    let h = s.spawn(|| synthesised(&mut excitation::RealFftPlanner::new(), drag, case, n, dt, fmax, 2));
+                    let l = synthesised(&mut excitation::RealFftPlanner::new(), lift, case, n, dt, fmax, 1);
+                    (l, h.join().expect("drag synthesis thread panicked"))
+                })
+            } else {
+                // lift and drag have the same length: one FFT plan
+                let mut planner = excitation::RealFftPlanner::new();
+                let l = synthesised(&mut planner, lift, case, n, dt, fmax, 1);
+                (l, synthesised(&mut planner, drag, case, n, dt, fmax, 2))
             };
-            let (lift_rec, var_l) = synth(lift, 1)?;
-            let (mut drag_rec, var_d) = synth(drag, 2)?;
+            let (lift_rec, var_l, perr_l) = lift_r?;
+            let (mut drag_rec, var_d, perr_d) = drag_r?;
+            let perr = perr_l.max(perr_d);
             if *static_drag_n_per_m != 0.0 {
                 drag_rec.iter_mut().for_each(|x| *x += static_drag_n_per_m);
             }
@@ -857,7 +889,7 @@ pub fn run(
     observer: &mut (dyn Observer + Send),
 ) -> Result<SimulationResult, SimulationError> {
     let prep = prepare(case)?;
-    let forcing = forcing_records(case, &prep)?;
+    let forcing = forcing_records_with(case, &prep, options.threads)?;
     let (linear, nonlinear) = if options.threads > 1 {
         std::thread::scope(|s| {
             let h = s.spawn(|| linear_run(case, &prep, &forcing));

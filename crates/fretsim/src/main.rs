@@ -77,7 +77,7 @@ enum Command {
         /// Output directory (created if missing; files are replaced atomically).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Threads: the linear support-inactive run and the nonlinear run go in parallel with 2; results do not depend on it.
+        /// Threads: with 2, the lift and drag records are synthesised in parallel (more memory while they are) and the linear support-inactive run goes beside the nonlinear one; results do not depend on it.
         #[arg(long, default_value_t = 1)]
         threads: usize,
         /// No progress bar and no summary table.

@@ -456,10 +456,13 @@ macro_rules! with_rows {
 }
 
 /// Prediction over one segment, with the `M` band rows reconstructed on
-/// the predicted displacements: `phi_r . q*` over the segment.
+/// the predicted displacements: `phi_r . q*` over the segment. With `L`,
+/// the linear companion `(ql, qdl)` steps in the same pass, with the
+/// expressions of [`linear_rows`] (so its numbers are those of a
+/// [`LinearModal`]).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn predict_rows<S: Lanes, const M: usize>(
+fn predict_rows<S: Lanes, const M: usize, const L: bool>(
     coef: &[ModeChunk],
     q: &[V],
     qd: &[V],
@@ -468,10 +471,13 @@ fn predict_rows<S: Lanes, const M: usize>(
     qs: &mut [V],
     qds: &mut [V],
     phi: &[V],
+    ql: &mut [V],
+    qdl: &mut [V],
 ) -> [f64; M] {
     let mut acc = [S::splat(0.0); M];
     for (c, (((((k, q), qd), pc), qs), qds)) in coef.iter().zip(q).zip(qd).zip(pc).zip(qs).zip(qds).enumerate() {
-        let s = S::add(load::<S>(k, l), S::load(pc));
+        let e = load::<S>(k, l);
+        let s = S::add(e, S::load(pc));
         let (q, qd) = (S::load(q), S::load(qd));
         let x = S::add(
             S::add(S::mul(S::load(&k.t11), q), S::mul(S::load(&k.t12), qd)),
@@ -486,6 +492,19 @@ fn predict_rows<S: Lanes, const M: usize>(
         let ph: &[V; M] = phi[c * M..(c + 1) * M].try_into().expect("band rows");
         for r in 0..M {
             acc[r] = S::add(acc[r], S::mul(S::load(&ph[r]), x));
+        }
+        if L {
+            let (q0, qd0) = (S::load(&ql[c]), S::load(&qdl[c]));
+            let qn = S::add(
+                S::add(S::mul(S::load(&k.t11), q0), S::mul(S::load(&k.t12), qd0)),
+                S::mul(S::load(&k.h1), e),
+            );
+            let qdn = S::add(
+                S::add(S::mul(S::load(&k.t21), q0), S::mul(S::load(&k.t22), qd0)),
+                S::mul(S::load(&k.h2), e),
+            );
+            S::store(&mut ql[c], qn);
+            S::store(&mut qdl[c], qdn);
         }
     }
     let mut out = [0.0; M];
@@ -510,7 +529,62 @@ fn band_rows<S: Lanes>(b: &Band, x: &[V], out: &mut [f64]) {
 }
 
 /// `y* = T y + h (sum_k g_k (L_k,n + L_k,n+1) + p_c,n)`, and the contact
-/// DOFs of the bands at `y*`: `u[row] = phi_row . q*`.
+/// DOFs of the bands at `y*`: `u[row] = phi_row . q*`; with `L`, the linear
+/// companion `lin` steps too.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn predict_segments<S: Lanes, const L: bool>(
+    coef: &[ModeChunk],
+    segs: &[Segment],
+    bands: &[Band],
+    q: &[V],
+    qd: &[V],
+    pc: &[V],
+    lsum: [f64; MAX_LOAD_PATTERNS],
+    qs: &mut [V],
+    qds: &mut [V],
+    u: &mut [f64],
+    ql: &mut [V],
+    qdl: &mut [V],
+) {
+    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
+    for b in bands {
+        for &row in &b.rows {
+            u[row] = 0.0;
+        }
+    }
+    for sg in segs {
+        let r = sg.lo..sg.hi;
+        let (k, q, qd, pc) = (&coef[r.clone()], &q[r.clone()], &qd[r.clone()], &pc[r.clone()]);
+        let (qs_seg, qds_seg) = (&mut qs[r.clone()], &mut qds[r.clone()]);
+        let (ql_seg, qdl_seg): (&mut [V], &mut [V]) = if L {
+            (&mut ql[r.clone()], &mut qdl[r])
+        } else {
+            (&mut [], &mut [])
+        };
+        match sg.band {
+            None => {
+                predict_rows::<S, 0, L>(k, q, qd, pc, l, qs_seg, qds_seg, &[], ql_seg, qdl_seg);
+            }
+            Some(bi) => {
+                let b = &bands[bi];
+                macro_rules! fused {
+                    ($m:literal) => {{
+                        let o = predict_rows::<S, $m, L>(k, q, qd, pc, l, qs_seg, qds_seg, &b.phi, ql_seg, qdl_seg);
+                        for (row, v) in b.rows.iter().zip(o) {
+                            u[*row] += v;
+                        }
+                    }};
+                }
+                with_rows!(b.rows.len(), fused, {
+                    predict_rows::<S, 0, L>(k, q, qd, pc, l, qs_seg, qds_seg, &[], ql_seg, qdl_seg);
+                    band_rows::<S>(b, qs, u);
+                })
+            }
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn predict_generic<S: Lanes>(
@@ -524,42 +598,16 @@ fn predict_generic<S: Lanes>(
     qs: &mut [V],
     qds: &mut [V],
     u: &mut [f64],
+    lin: Option<(&mut [V], &mut [V])>,
 ) {
-    let l = [S::splat(lsum[0]), S::splat(lsum[1])];
-    for b in bands {
-        for &row in &b.rows {
-            u[row] = 0.0;
-        }
-    }
-    for sg in segs {
-        let r = sg.lo..sg.hi;
-        let (k, q, qd, pc) = (&coef[r.clone()], &q[r.clone()], &qd[r.clone()], &pc[r.clone()]);
-        let (qs_seg, qds_seg) = (&mut qs[r.clone()], &mut qds[r]);
-        match sg.band {
-            None => {
-                predict_rows::<S, 0>(k, q, qd, pc, l, qs_seg, qds_seg, &[]);
-            }
-            Some(bi) => {
-                let b = &bands[bi];
-                macro_rules! fused {
-                    ($m:literal) => {{
-                        let o = predict_rows::<S, $m>(k, q, qd, pc, l, qs_seg, qds_seg, &b.phi);
-                        for (row, v) in b.rows.iter().zip(o) {
-                            u[*row] += v;
-                        }
-                    }};
-                }
-                with_rows!(b.rows.len(), fused, {
-                    predict_rows::<S, 0>(k, q, qd, pc, l, qs_seg, qds_seg, &[]);
-                    band_rows::<S>(b, qs, u);
-                })
-            }
-        }
+    match lin {
+        Some((ql, qdl)) => predict_segments::<S, true>(coef, segs, bands, q, qd, pc, lsum, qs, qds, u, ql, qdl),
+        None => predict_segments::<S, false>(coef, segs, bands, q, qd, pc, lsum, qs, qds, u, &mut [], &mut []),
     }
 }
 
 dispatch!(predict_pass, predict_avx, predict_generic,
-    (coef: &[ModeChunk], segs: &[Segment], bands: &[Band], q: &[V], qd: &[V], pc: &[V], lsum: [f64; MAX_LOAD_PATTERNS], qs: &mut [V], qds: &mut [V], u: &mut [f64]) -> ());
+    (coef: &[ModeChunk], segs: &[Segment], bands: &[Band], q: &[V], qd: &[V], pc: &[V], lsum: [f64; MAX_LOAD_PATTERNS], qs: &mut [V], qds: &mut [V], u: &mut [f64], lin: Option<(&mut [V], &mut [V])>) -> ());
 
 /// `out[row] = phi_row . x` for every row of the bands (rows in no band
 /// are left alone).
@@ -947,6 +995,16 @@ pub struct Integrator {
     /// Converged contact force of the step before the current state's.
     f_last: Vec<f64>,
     offsets: Vec<usize>,
+    companion: Option<Companion>,
+}
+
+/// A linear system without contact stepped inside the integrator's
+/// prediction pass (same modes, same forcing), observing some DOFs.
+struct Companion {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    bands: Vec<Band>,
+    observed: Vec<f64>,
 }
 
 impl Integrator {
@@ -1033,8 +1091,30 @@ impl Integrator {
             f_new: vec![0.0; nc],
             f_last: vec![0.0; nc],
             offsets,
+            companion: None,
             sys,
         }
+    }
+
+    /// Step, inside the prediction pass, a linear companion without
+    /// contact: the same modes and forcing from modal displacements `q0`
+    /// and velocities `qd0`, observing the DOFs whose shape rows are
+    /// `obs_shapes` (row major, `n_obs x n_modes`). Its numbers are those of
+    /// a [`LinearModal`] with the same data (without energy terms).
+    pub fn attach_companion(&mut self, obs_shapes: &[f64], n_obs: usize, q0: &[f64], qd0: &[f64]) {
+        let mut c = Companion {
+            q: pad(q0, self.n_pad),
+            qd: pad(qd0, self.n_pad),
+            bands: bands(obs_shapes, n_obs, self.sys.n_modes()),
+            observed: vec![0.0; n_obs],
+        };
+        reconstruct(&c.bands, chunks(&c.q), &mut c.observed);
+        self.companion = Some(c);
+    }
+
+    /// The companion's observed DOFs at the current time, if attached.
+    pub fn companion_observed(&self) -> Option<&[f64]> {
+        self.companion.as_ref().map(|c| c.observed.as_slice())
     }
 
     /// Time step (s).
@@ -1119,7 +1199,13 @@ impl Integrator {
             chunks_mut(&mut self.q_star),
             chunks_mut(&mut self.qd_star),
             &mut self.u_star,
+            self.companion
+                .as_mut()
+                .map(|c| (chunks_mut(&mut c.q), chunks_mut(&mut c.qd))),
         );
+        if let Some(c) = self.companion.as_mut() {
+            reconstruct(&c.bands, chunks(&c.q), &mut c.observed);
+        }
         let mut iters = 0u32;
         if !self.active.is_empty() {
             let out = pseudo_force(
@@ -1380,6 +1466,7 @@ mod tests {
             chunks_mut(&mut qs),
             chunks_mut(&mut qds),
             &mut u,
+            None,
         );
         let mut separate = vec![0.0; nr];
         reconstruct(&b, chunks(&qs), &mut separate);
@@ -1402,6 +1489,7 @@ mod tests {
             chunks_mut(&mut qs2),
             chunks_mut(&mut qds2),
             &mut u2,
+            None,
         );
         assert_eq!((qs, qds, u), (qs2, qds2, u2));
     }
@@ -1446,5 +1534,64 @@ mod tests {
             lin.energy.input_j,
             integ.energy.input_j
         );
+    }
+
+    #[test]
+    fn companion_gives_the_numbers_of_a_linear_modal() {
+        // a contact system (one DOF, a stiff stop) carrying a linear
+        // companion that observes two rows; against a separate LinearModal
+        use crate::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
+        let omega = vec![120.0, 800.0, 3100.0, 9000.0, 21000.0, 40000.0];
+        let nm = omega.len();
+        let g0: Vec<f64> = (0..nm).map(|i| 0.4 - 0.07 * i as f64).collect();
+        let g1: Vec<f64> = (0..nm).map(|i| 0.02 * (i as f64 + 1.0)).collect();
+        let obs: Vec<f64> = (0..2 * nm).map(|j| ((j * 5) % 7) as f64 * 0.3 - 0.9).collect();
+        let lin_sys = ModalSystem {
+            omega: omega.clone(),
+            zeta: vec![0.01; nm],
+            contact_shapes: obs.clone(),
+            n_contact_dofs: 2,
+            load_patterns: vec![g0, g1],
+        };
+        let mut shapes = vec![0.0; 6 * nm];
+        for (i, x) in shapes[nm..2 * nm].iter_mut().enumerate() {
+            *x = 0.5 / (1.0 + i as f64); // the uy row
+        }
+        let support = Support {
+            name: "stop".into(),
+            node: 0,
+            geometry: SupportGeometry::Bars(vec![Bar {
+                normal_angle_rad: 0.0,
+                clearance_m: 1e-6,
+            }]),
+            model: ContactModel::Point,
+            contact_stiffness_n_per_m: 1e6,
+            damping_alpha_s_per_m: 0.0,
+            friction: Friction::None,
+        };
+        let mut supports = vec![SupportContact::new(&crate::canonical::single_node(), &support)];
+        let sys = ModalSystem {
+            contact_shapes: shapes,
+            n_contact_dofs: 6,
+            ..lin_sys.clone()
+        };
+        let dt = 2e-6;
+        let load = |k: usize| [2e-3 * (k as f64 * 0.002).sin(), 1e-3 * (k as f64 * 0.0013).cos()];
+        let (q0, qd0) = (vec![1e-6; nm], vec![0.0; nm]);
+        let mut integ = Integrator::new(sys, dt, 1e-9, 50, &mut supports);
+        integ.attach_companion(&obs, 2, &q0, &qd0);
+        let mut st = integ.initial_state(q0.clone(), qd0.clone(), &load(0), &mut supports);
+        let mut lin = LinearModal::new(&lin_sys, dt, &q0, &qd0, &load(0));
+        lin.track_energy = false;
+        let mut contact_steps = 0;
+        for k in 1..20_000 {
+            integ.step(&mut st, &load(k), &mut supports);
+            lin.step(&load(k));
+            if st.f_c.iter().any(|&f| f != 0.0) {
+                contact_steps += 1;
+            }
+            assert_eq!(integ.companion_observed().unwrap(), lin.observed(), "step {k}");
+        }
+        assert!(contact_steps > 0, "the contact system should touch the stop");
     }
 }

@@ -480,11 +480,23 @@ fn static_start(prep: &Prepared) -> Vec<f64> {
         .collect()
 }
 
-/// The linear support-inactive tube stepped alongside (or apart from) the
-/// nonlinear run, with the same forcing; it observes `uy`, `uz` at each
-/// support node.
+/// The modes and forcing of the linear support-inactive run, observing `uy`
+/// and `uz` at each support node.
+fn linear_system(case: &Case, prep: &Prepared) -> ModalSystem {
+    let dofs: Vec<usize> = case
+        .supports
+        .iter()
+        .flat_map(|s| [dof_index(s.node, Dof::Uy), dof_index(s.node, Dof::Uz)])
+        .collect();
+    modal_system(prep, &dofs)
+}
+
+/// Statistics of the linear support-inactive tube, stepped by its own
+/// [`LinearModal`] (alone, or beside the nonlinear run when its energy is
+/// needed) or as the companion of the nonlinear integrator (`lin` is then
+/// `None`); the numbers are the same.
 struct LinearTracker {
-    lin: LinearModal,
+    lin: Option<LinearModal>,
     /// Per support: sum y, sum z, sum y^2, sum z^2.
     sums: Vec<[f64; 4]>,
     count: u64,
@@ -494,13 +506,8 @@ struct LinearTracker {
 impl LinearTracker {
     fn new(case: &Case, prep: &Prepared, forcing: &ForcingRecords, track_energy: bool) -> Self {
         let nm = prep.basis.n_modes();
-        let dofs: Vec<usize> = case
-            .supports
-            .iter()
-            .flat_map(|s| [dof_index(s.node, Dof::Uy), dof_index(s.node, Dof::Uz)])
-            .collect();
         let mut lin = LinearModal::new(
-            &modal_system(prep, &dofs),
+            &linear_system(case, prep),
             prep.dt_s,
             &static_start(prep),
             &vec![0.0; nm],
@@ -510,28 +517,48 @@ impl LinearTracker {
         // history (and its check); spare the work otherwise
         lin.track_energy = track_energy;
         LinearTracker {
-            lin,
+            lin: Some(lin),
+            ..Self::companion(case, prep)
+        }
+    }
+
+    /// A tracker fed by the companion of the nonlinear integrator.
+    fn companion(case: &Case, prep: &Prepared) -> Self {
+        LinearTracker {
+            lin: None,
             sums: vec![[0.0; 4]; case.supports.len()],
             count: 0,
             first_analysed: prep.first_analysed_step,
         }
     }
 
+    /// Accumulate the observed `[y, z]` per support at step `k`.
     #[inline]
-    fn step(&mut self, k: usize, forcing: &ForcingRecords) {
-        self.lin.step(&loads(forcing, k));
-        if k == self.first_analysed {
-            self.lin.energy = Default::default();
-        }
+    fn observe(&mut self, k: usize, u: &[f64]) {
         if k > self.first_analysed {
             self.count += 1;
-            for (s, u) in self.sums.iter_mut().zip(self.lin.observed().chunks_exact(2)) {
+            for (s, u) in self.sums.iter_mut().zip(u.chunks_exact(2)) {
                 let (y, z) = (u[0], u[1]);
                 s[0] += y;
                 s[1] += z;
                 s[2] += y * y;
                 s[3] += z * z;
             }
+        }
+    }
+
+    /// Step its own linear system to step `k` and observe it.
+    #[inline]
+    fn step(&mut self, k: usize, forcing: &ForcingRecords) {
+        let Some(lin) = self.lin.as_mut() else { return };
+        lin.step(&loads(forcing, k));
+        if k == self.first_analysed {
+            lin.energy = Default::default();
+        }
+        if k > self.first_analysed {
+            let lin = self.lin.take().expect("own linear system");
+            self.observe(k, lin.observed());
+            self.lin = Some(lin);
         }
     }
 
@@ -549,8 +576,16 @@ impl LinearTracker {
                 })
                 .collect(),
             mean_displacement_m: self.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
-            input_power_w: self.lin.track_energy.then(|| self.lin.energy.input_j / t),
-            dissipated_power_w: self.lin.track_energy.then(|| self.lin.energy.modal_damping_j / t),
+            input_power_w: self
+                .lin
+                .as_ref()
+                .filter(|l| l.track_energy)
+                .map(|l| l.energy.input_j / t),
+            dissipated_power_w: self
+                .lin
+                .as_ref()
+                .filter(|l| l.track_energy)
+                .map(|l| l.energy.modal_damping_j / t),
         }
     }
 }
@@ -784,6 +819,17 @@ fn nonlinear_run(
         case.solver.max_iterations as u32,
         &mut supports,
     );
+    if let Some(l) = linear.as_deref() {
+        if l.lin.is_none() {
+            let obs = linear_system(case, prep);
+            integ.attach_companion(
+                &obs.contact_shapes,
+                obs.n_contact_dofs,
+                &static_start(prep),
+                &vec![0.0; nm],
+            );
+        }
+    }
     let mut st: State = integ.initial_state(static_start(prep), vec![0.0; nm], &loads(forcing, 0), &mut supports);
     let decimation = ((0.5 / PSD_NYQUIST_HZ) / prep.dt_s).floor().max(1.0) as usize;
     let analysed = prep.n_steps - prep.first_analysed_step;
@@ -809,7 +855,10 @@ fn nonlinear_run(
     for k in 1..=prep.n_steps {
         integ.step(&mut st, &loads(forcing, k), &mut supports);
         if let Some(l) = linear.as_deref_mut() {
-            l.step(k, forcing);
+            match integ.companion_observed() {
+                Some(u) => l.observe(k, u),
+                None => l.step(k, forcing),
+            }
         }
         if k == prep.first_analysed_step {
             integ.energy = Default::default();
@@ -897,9 +946,14 @@ pub fn run(
             (h.join().expect("linear run thread panicked"), nl)
         })
     } else {
-        // one thread: the linear tube steps in the same loop, on the same
-        // modal forces (identical arithmetic, so identical numbers)
-        let mut lin = LinearTracker::new(case, &prep, &forcing, linear_energy(case));
+        // one thread: the linear tube steps in the same loop, as the
+        // integrator's companion or on its own when its energy is needed
+        // (identical arithmetic either way, so identical numbers)
+        let mut lin = if linear_energy(case) {
+            LinearTracker::new(case, &prep, &forcing, true)
+        } else {
+            LinearTracker::companion(case, &prep)
+        };
         let nl = nonlinear_run(case, &prep, &forcing, observer, Some(&mut lin));
         (lin.finish(prep.dt_s), nl)
     };

@@ -37,7 +37,11 @@
 //! contact force and the energy terms. The shape rows of the contact DOFs
 //! are stored per band (a run of chunks over which the same rows are
 //! non-zero: with the modes grouped by plane, a plane), so reconstruction
-//! and projection touch only non-zero shapes. The passes are written once
+//! and projection touch only non-zero shapes. A step with no contact force
+//! at either end takes the prediction as the new state. A linear companion
+//! without contact (the support-inactive run) may step inside the
+//! prediction pass ([`Integrator::attach_companion`]); [`LinearModal`] is
+//! the same system on its own. The passes are written once
 //! over four-lane values and compiled twice, with 256-bit AVX registers and
 //! with plain arrays for any processor; the AVX version runs where the
 //! processor has AVX (checked at run time). Both evaluate the same

@@ -401,6 +401,22 @@ fn load<S: Lanes>(k: &ModeChunk, l: [S::F; MAX_LOAD_PATTERNS]) -> S::F {
     S::add(S::mul(S::load(&k.g[0]), l[0]), S::mul(S::load(&k.g[1]), l[1]))
 }
 
+/// One trapezoidal step of a chunk: `(q, qd) -> T (q, qd) + h s`. Every
+/// pass steps through this one expression, so the linear companion and
+/// [`LinearModal`] give the same numbers.
+#[inline(always)]
+fn trapezoid<S: Lanes>(k: &ModeChunk, q: S::F, qd: S::F, s: S::F) -> (S::F, S::F) {
+    let x = S::add(
+        S::add(S::mul(S::load(&k.t11), q), S::mul(S::load(&k.t12), qd)),
+        S::mul(S::load(&k.h1), s),
+    );
+    let v = S::add(
+        S::add(S::mul(S::load(&k.t21), q), S::mul(S::load(&k.t22), qd)),
+        S::mul(S::load(&k.h2), s),
+    );
+    (x, v)
+}
+
 /// A run of chunks `lo..hi` and the band of shape rows over it, if any.
 #[derive(Debug, Clone, Copy)]
 struct Segment {
@@ -461,8 +477,8 @@ macro_rules! with_rows {
 
 /// Prediction over one segment, with the `M` band rows reconstructed on
 /// the predicted displacements: `phi_r . q*` over the segment. With `L`,
-/// the linear companion `(ql, qdl)` steps in the same pass, with the
-/// expressions of [`linear_rows`] (so its numbers are those of a
+/// the linear companion `(ql, qdl)` steps in the same pass, through
+/// [`trapezoid`] as in [`linear_rows`] (so its numbers are those of a
 /// [`LinearModal`]).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
@@ -482,15 +498,7 @@ fn predict_rows<S: Lanes, const M: usize, const L: bool>(
     for (c, (((((k, q), qd), pc), qs), qds)) in coef.iter().zip(q).zip(qd).zip(pc).zip(qs).zip(qds).enumerate() {
         let e = load::<S>(k, l);
         let s = S::add(e, S::load(pc));
-        let (q, qd) = (S::load(q), S::load(qd));
-        let x = S::add(
-            S::add(S::mul(S::load(&k.t11), q), S::mul(S::load(&k.t12), qd)),
-            S::mul(S::load(&k.h1), s),
-        );
-        let v = S::add(
-            S::add(S::mul(S::load(&k.t21), q), S::mul(S::load(&k.t22), qd)),
-            S::mul(S::load(&k.h2), s),
-        );
+        let (x, v) = trapezoid::<S>(k, S::load(q), S::load(qd), s);
         S::store(qs, x);
         S::store(qds, v);
         let ph: &[V; M] = phi[c * M..(c + 1) * M].try_into().expect("band rows");
@@ -498,15 +506,7 @@ fn predict_rows<S: Lanes, const M: usize, const L: bool>(
             acc[r] = S::add(acc[r], S::mul(S::load(&ph[r]), x));
         }
         if L {
-            let (q0, qd0) = (S::load(&ql[c]), S::load(&qdl[c]));
-            let qn = S::add(
-                S::add(S::mul(S::load(&k.t11), q0), S::mul(S::load(&k.t12), qd0)),
-                S::mul(S::load(&k.h1), e),
-            );
-            let qdn = S::add(
-                S::add(S::mul(S::load(&k.t21), q0), S::mul(S::load(&k.t22), qd0)),
-                S::mul(S::load(&k.h2), e),
-            );
+            let (qn, qdn) = trapezoid::<S>(k, S::load(&ql[c]), S::load(&qdl[c]), e);
             S::store(&mut ql[c], qn);
             S::store(&mut qdl[c], qdn);
         }
@@ -734,16 +734,8 @@ fn linear_rows<S: Lanes, const E: bool, const M: usize>(
 ) -> [f64; M] {
     let mut obs = [S::splat(0.0); M];
     for (c, ((k, qr), qdr)) in coef.iter().zip(q).zip(qd).enumerate() {
-        let s = load::<S>(k, l);
         let (q0, qd0) = (S::load(qr), S::load(qdr));
-        let qn = S::add(
-            S::add(S::mul(S::load(&k.t11), q0), S::mul(S::load(&k.t12), qd0)),
-            S::mul(S::load(&k.h1), s),
-        );
-        let qdn = S::add(
-            S::add(S::mul(S::load(&k.t21), q0), S::mul(S::load(&k.t22), qd0)),
-            S::mul(S::load(&k.h2), s),
-        );
+        let (qn, qdn) = trapezoid::<S>(k, q0, qd0, load::<S>(k, l));
         if E {
             energy_terms::<S>(k, S::sub(qn, q0), S::add(qdn, qd0), acc);
         }

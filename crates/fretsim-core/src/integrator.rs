@@ -12,19 +12,18 @@
 //! `y_{n+1} = T y_n + h (p_n + p_{n+1})` with `T = (I - dt/2 F)^-1 (I + dt/2 F)`
 //! and `h = (I - dt/2 F)^-1 g dt/2`; its first entry is
 //! `h_1 = 1 / k_hat`, `k_hat = omega^2 + 2 zeta omega (2/dt) + 4/dt^2`, and
-//! `h_2 = (2/dt) h_1`. The loops over modes are plain element-wise updates
-//! that the compiler vectorises. Since the step is linear in the contact
-//! force, the contact DOFs at the
-//! end of the step are `u_c = u_c* + G f_c` with `u_c*` the contact-free
-//! prediction and `G = phi_c diag(1/k_hat) phi_c^T` the step flexibility; and
+//! `h_2 = (2/dt) h_1`. Since the step is linear in the contact force, the
+//! contact DOFs at the end of the step are `u_c = u_c* + G f_c` with `u_c*`
+//! the contact-free prediction and `G = phi_c diag(1/k_hat) phi_c^T` the
+//! step flexibility; and
 //! `v_c = (2/dt)(u_c - u_c,n) - v_c,n` exactly. The pseudo-force loop
 //! iterates `f^j = F(u_c* + G f^{j-1}, v_c(f^{j-1}))`, starting from the
-//! previous step's force, until
+//! force extrapolated from the last two steps (`2 f_n - f_{n-1}` where it
+//! acted at both, else `f_n`), until
 //! `|f^j - f^{j-1}| <= eps_F |f^j|` (Euclidean norms over all contact DOFs),
 //! or the iteration cap. Each iteration costs O(n_c^2); the modal
 //! coordinates are updated once per step in O(n_modes n_c). Only the
 //! contact DOFs are reconstructed inside the loop.
-
 //!
 //! ## Implementation
 //! The external modal force is a sum of load patterns times scalar load
@@ -1170,6 +1169,8 @@ impl Integrator {
         }
         project_bands(&self.bands, &st.f_c, chunks_mut(&mut st.p_contact));
         st.free = st.f_c.iter().all(|&x| x == 0.0);
+        // the first step's iteration starts from this force
+        self.f_last.copy_from_slice(&st.f_c);
         st
     }
 
@@ -1182,7 +1183,7 @@ impl Integrator {
         for k in 0..MAX_LOAD_PATTERNS {
             lsum[k] = st.loads[k] + next[k];
         }
-        // contact-free prediction: y* = T y_n + h (p_n + p_ext,n+1)
+        // contact-free prediction: y* = T y_n + h (Q_n + Q_n+1 + p_c,n),
         // and the contact DOFs there, u* = phi_c q*
         predict_pass(
             &self.coef,

@@ -201,6 +201,51 @@ fn two_span_tube_shows_segment_contact_only() {
 }
 
 #[test]
+fn mirrored_supports_on_the_symmetric_two_span_tube_see_the_same_response() {
+    // three finite-width supports (18 contact shape rows per bending plane,
+    // the integrator's wide-band path) with axial and torsion modes on the
+    // clamped-clamped tube: under uniform forcing the response is symmetric
+    // about mid span, so the supports at nodes 8 and 22 must agree; and one
+    // or two threads give the same numbers
+    let sup = |node: usize, name: &str| {
+        let mut s = canonical::support(node, canonical::flat_bar_pair(6e-7), width(0.015, KG));
+        s.name = name.into();
+        s.friction = Friction::ForceBalance {
+            mu_static: 0.1,
+            mu_dynamic: 0.1,
+            v0_m_per_s: 1e-4,
+        };
+        s
+    };
+    let supports = vec![sup(8, "left"), sup(15, "mid"), sup(22, "right")];
+    let mut case = canonical::turbulence_case(canonical::hwd05_two_span(), supports, 12, 1.0, 1);
+    case.modes.axial = 2;
+    case.modes.torsion = 2;
+    case.solver.transient_s = 0.2;
+    let one = run(&case);
+    let two = simulation::run(&case, RunOptions { threads: 2 }, &mut NoObserver).unwrap();
+    let (l, r) = (&one.supports[0].total, &one.supports[2].total);
+    eprintln!(
+        "left F_rms {:.6e} N ratio {:.4}; right F_rms {:.6e} N ratio {:.4}; mid ratio {:.4}; residual {:.1e}",
+        l.rms_impact_force_n,
+        l.contact_ratio,
+        r.rms_impact_force_n,
+        r.contact_ratio,
+        one.supports[1].total.contact_ratio,
+        one.energy.relative_residual
+    );
+    assert!(l.contact_ratio > 0.0 && one.supports[1].total.contact_ratio > 0.0);
+    let rel = (l.rms_impact_force_n - r.rms_impact_force_n).abs() / l.rms_impact_force_n;
+    assert!(rel < 1e-6, "left {l:?} vs right {r:?}");
+    assert_eq!(l.contact_ratio, r.contact_ratio);
+    assert!(one.energy.relative_residual < 1e-9);
+    for (a, b) in one.supports.iter().zip(&two.supports) {
+        assert_eq!(a.total, b.total, "{}: threads change the numbers", a.name);
+        assert_eq!(a.d_rsi_m, b.d_rsi_m);
+    }
+}
+
+#[test]
 fn friction_power_equals_mu_times_normal_work_rate_while_sliding() {
     // velocity-limited friction with a tiny V0: the friction force is
     // mu Fn against the sliding velocity at every sliding instant

@@ -359,12 +359,22 @@ impl Lanes for Avx {
     }
 }
 
+static PORTABLE_ONLY: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Run the portable kernels even where the processor has AVX (`true`), or
+/// choose by processor again (`false`, the default). Both give the same
+/// numbers; this exists to check that on any machine.
+pub fn set_portable_kernels(on: bool) {
+    PORTABLE_ONLY.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Whether the AVX kernels may run on this processor.
 fn use_avx() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         static AVX: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        *AVX.get_or_init(|| std::arch::is_x86_feature_detected!("avx"))
+        !PORTABLE_ONLY.load(std::sync::atomic::Ordering::Relaxed)
+            && *AVX.get_or_init(|| std::arch::is_x86_feature_detected!("avx"))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {

@@ -307,9 +307,10 @@ fn print_table(case: &Case, r: &SimulationResult, out: &Path) {
         s.wall_s / s.steps.max(1) as f64 * 1e9
     );
     outln!(
-        "energy: input {:.4e} W, dissipated {:.4e} W, residual {:.1e}; W_tur {:.4e} W, F_tur {:.4e} N/m",
+        "energy: input {:.4e} W, dissipated {:.4e} W, stored change {:.3e} J, residual {:.1e}; W_tur {:.4e} W, F_tur {:.4e} N/m",
         r.energy.input_power_w,
         r.energy.dissipated_power_w,
+        r.energy.stored_energy_change_j,
         r.energy.relative_residual,
         r.forcing.w_tur_w,
         r.forcing.f_tur_n_per_m

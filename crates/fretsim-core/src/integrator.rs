@@ -840,8 +840,16 @@ fn loads_of(l: &[f64]) -> [f64; MAX_LOAD_PATTERNS] {
 
 /// Work of the external force and of modal damping over a step from the
 /// partial sums of the update.
-fn step_energy(sums: [f64; 3], lsum: [f64; MAX_LOAD_PATTERNS]) -> (f64, f64) {
-    (0.5 * (lsum[0] * sums[0] + lsum[1] * sums[1]), 0.5 * sums[2])
+fn step_energy(sums: [f64; 3], lsum: [f64; MAX_LOAD_PATTERNS], static_loads: [f64; MAX_LOAD_PATTERNS]) -> (f64, f64) {
+    let f = |k: usize| lsum[k] - 2.0 * static_loads[k];
+    (0.5 * (f(0) * sums[0] + f(1) * sums[1]), 0.5 * sums[2])
+}
+
+/// The static part of the modal force, `Q_s,i = sum_k g_k,i L_s,k`.
+fn static_modal_force(patterns: &[Vec<f64>], loads: [f64; MAX_LOAD_PATTERNS], n_modes: usize) -> Vec<f64> {
+    (0..n_modes)
+        .map(|i| patterns.iter().zip(loads).map(|(g, l)| g[i] * l).sum())
+        .collect()
 }
 
 /// `gf = G f` on the active DOFs, from the columns of G whose force is
@@ -1001,6 +1009,9 @@ pub struct Integrator {
     f_last: Vec<f64>,
     offsets: Vec<usize>,
     companion: Option<Companion>,
+    static_loads: [f64; MAX_LOAD_PATTERNS],
+    /// `Q_s` per mode.
+    static_modal: Vec<f64>,
 }
 
 /// A linear system without contact stepped inside the integrator's
@@ -1097,6 +1108,8 @@ impl Integrator {
             f_last: vec![0.0; nc],
             offsets,
             companion: None,
+            static_loads: [0.0; MAX_LOAD_PATTERNS],
+            static_modal: vec![0.0; nm],
             sys,
         }
     }
@@ -1277,7 +1290,7 @@ impl Integrator {
         };
         st.free = free;
         if self.track_energy {
-            let (input, damp) = step_energy(sums, lsum);
+            let (input, damp) = step_energy(sums, lsum, self.static_loads);
             self.energy.input_j += input;
             self.energy.modal_damping_j += damp;
         }
@@ -1290,18 +1303,33 @@ impl Integrator {
         iters
     }
 
-    /// Mechanical energy (kinetic + modal strain) of a state (J).
+    /// Treat the constant part `loads` of the load scalars as a potential:
+    /// the input work then counts the fluctuating part only, and the
+    /// mechanical energy includes the potential of the static load (see
+    /// [`Integrator::mechanical_energy`]). The work of a constant force on
+    /// the vibration is an exchange with that potential, zero on average,
+    /// but over a finite record it is as large as the static load times the
+    /// change of the dynamic displacement. Default: zero.
+    pub fn set_static_loads(&mut self, loads: &[f64]) {
+        self.static_loads = loads_of(loads);
+        self.static_modal = static_modal_force(&self.sys.load_patterns, self.static_loads, self.sys.n_modes());
+    }
+
+    /// Mechanical energy of a state (J): kinetic + modal strain
+    /// `sum (qd^2 + omega^2 q^2) / 2`, minus the potential of the static
+    /// loads `sum Q_s q` (zero unless [`Integrator::set_static_loads`]).
     pub fn mechanical_energy(&self, st: &State) -> f64 {
-        mechanical_energy(&self.sys.omega, &st.q, &st.qd)
+        mechanical_energy(&self.sys.omega, &self.static_modal, &st.q, &st.qd)
     }
 }
 
-fn mechanical_energy(omega: &[f64], q: &[f64], qd: &[f64]) -> f64 {
+fn mechanical_energy(omega: &[f64], static_modal: &[f64], q: &[f64], qd: &[f64]) -> f64 {
     omega
         .iter()
+        .zip(static_modal)
         .zip(q)
         .zip(qd)
-        .map(|((w, q), qd)| 0.5 * qd * qd + 0.5 * (w * q).powi(2))
+        .map(|(((w, qs), q), qd)| 0.5 * qd * qd + 0.5 * (w * q).powi(2) - qs * q)
         .sum()
 }
 
@@ -1320,6 +1348,9 @@ pub struct LinearModal {
     pub track_energy: bool,
     /// Energy accumulators (`contact_work_j` stays 0).
     pub energy: EnergyTerms,
+    patterns: Vec<Vec<f64>>,
+    static_loads: [f64; MAX_LOAD_PATTERNS],
+    static_modal: Vec<f64>,
 }
 
 impl LinearModal {
@@ -1345,9 +1376,18 @@ impl LinearModal {
             observed: vec![0.0; sys.n_contact_dofs],
             track_energy: true,
             energy: EnergyTerms::default(),
+            patterns: sys.load_patterns.clone(),
+            static_loads: [0.0; MAX_LOAD_PATTERNS],
+            static_modal: vec![0.0; nm],
         };
         reconstruct(&lin.bands, chunks(&lin.q), &mut lin.observed);
         lin
+    }
+
+    /// As [`Integrator::set_static_loads`].
+    pub fn set_static_loads(&mut self, loads: &[f64]) {
+        self.static_loads = loads_of(loads);
+        self.static_modal = static_modal_force(&self.patterns, self.static_loads, self.omega.len());
     }
 
     /// Advance one step to the load scalars `loads_next`.
@@ -1368,7 +1408,7 @@ impl LinearModal {
             self.track_energy,
         );
         if self.track_energy {
-            let (input, damp) = step_energy(sums, lsum);
+            let (input, damp) = step_energy(sums, lsum, self.static_loads);
             self.energy.input_j += input;
             self.energy.modal_damping_j += damp;
         }
@@ -1385,9 +1425,9 @@ impl LinearModal {
         &self.q
     }
 
-    /// Mechanical energy (kinetic + modal strain) (J).
+    /// Mechanical energy (J), as [`Integrator::mechanical_energy`].
     pub fn mechanical_energy(&self) -> f64 {
-        mechanical_energy(&self.omega, &self.q, &self.qd)
+        mechanical_energy(&self.omega, &self.static_modal, &self.q, &self.qd)
     }
 }
 

@@ -516,6 +516,7 @@ impl LinearTracker {
         // the linear run's input power serves only as W_tur for a measured
         // history (and its check); spare the work otherwise
         lin.track_energy = track_energy;
+        lin.set_static_loads(&prep.mean_force_n_per_m);
         LinearTracker {
             lin: Some(lin),
             ..Self::companion(case, prep)
@@ -630,7 +631,9 @@ pub struct SolverSummary {
 /// Energy balance over the analysed record.
 #[derive(Debug, Clone, Serialize)]
 pub struct EnergySummary {
-    /// Mean power of the external force (W).
+    /// Mean power of the fluctuating external force (W); the static part
+    /// (drag, or the mean of a measured history) is a potential, whose
+    /// energy counts in the stored energy.
     #[serde(rename = "input_power_W")]
     pub input_power_w: f64,
     /// Mean dissipated power: modal damping + contact (impact damping and
@@ -643,7 +646,8 @@ pub struct EnergySummary {
     /// Contact part: impact damping, friction (W).
     #[serde(rename = "contact_dissipated_power_W")]
     pub contact_dissipated_power_w: f64,
-    /// Change of stored energy (tube + contact springs) over the record (J).
+    /// Change of stored energy (tube, potential of the static load, contact
+    /// springs) over the record (J).
     #[serde(rename = "stored_energy_change_J")]
     pub stored_energy_change_j: f64,
     /// |input - dissipated - change of stored energy / T| / input: checks the
@@ -819,6 +823,8 @@ fn nonlinear_run(
         case.solver.max_iterations as u32,
         &mut supports,
     );
+    // the static part of the forcing is a potential (energy balance)
+    integ.set_static_loads(&prep.mean_force_n_per_m);
     if let Some(l) = linear.as_deref() {
         if l.lin.is_none() {
             let obs = linear_system(case, prep);
@@ -1050,6 +1056,28 @@ fn summarise(
         warnings.push(format!(
             "{} of {} steps reached the pseudo-force iteration cap ({}) without converging to eps_F = {:e}",
             nl.stats.capped_steps, nl.stats.steps, case.solver.max_iterations, case.solver.tolerance
+        ));
+    }
+    // a record that is not yet stationary: the tube's stored energy still
+    // changes by much of the input work (the start-up transient decays
+    // with 1 / (zeta omega) of the lowest mode)
+    let analysed_s = (prep.n_steps - prep.first_analysed_step) as f64 * prep.dt_s;
+    let input_j = nl.energy.input_power_w * analysed_s;
+    if input_j > 0.0 && nl.energy.stored_energy_change_j.abs() > 0.25 * input_j {
+        let decay = prep
+            .basis
+            .omega_rad_per_s
+            .iter()
+            .zip(&prep.zeta)
+            .filter(|(w, z)| **w > 0.0 && **z > 0.0)
+            .map(|(w, z)| 1.0 / (z * w))
+            .fold(0.0, f64::max);
+        warnings.push(format!(
+            "the stored energy of the tube changed by {:.3e} J over the analysed record, {:.0} % of the input work: the record is not stationary yet; lengthen solver.transient_s (now {} s; the slowest mode decays in {:.3} s) or solver.duration_s",
+            nl.energy.stored_energy_change_j,
+            100.0 * nl.energy.stored_energy_change_j.abs() / input_j,
+            case.solver.transient_s,
+            decay
         ));
     }
     Ok(SimulationResult {

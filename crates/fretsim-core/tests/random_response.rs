@@ -6,7 +6,7 @@
 #![allow(clippy::needless_range_loop)] // the modal sum indexes several arrays by mode
 
 use fretsim_core::canonical;
-use fretsim_core::case::{ContactModel, Spectrum};
+use fretsim_core::case::{ContactModel, ForcingSource, Spectrum};
 use fretsim_core::simulation::{self, NoObserver, RunOptions};
 use fretsim_core::tube::{dof_index, Dof};
 
@@ -66,14 +66,38 @@ fn linear_rms_response_matches_modal_random_vibration() {
 
 #[test]
 fn energy_balance_and_turbulence_input_power() {
+    energy_balance(0.0);
+}
+
+#[test]
+fn static_drag_is_a_potential_in_the_energy_balance() {
+    // Cd = 1 in the paper's air flow: a static deflection seven times the
+    // dynamic one. Its work on the vibration, static load times the change
+    // of displacement over the record, is an exchange with its potential;
+    // counted as input it swamped the balance (stored change 176 % of the
+    // input work on the shipped cantilever)
+    let flow = canonical::hwd05_flow();
+    energy_balance(0.5 * flow.density_kg_per_m3 * flow.velocity_m_per_s.powi(2) * flow.diameter_m);
+}
+
+/// The free tube (no support) under turbulence plus `static_drag` (N/m),
+/// 18 s analysed: input power = dissipated power and the turbulence input
+/// power of Eq. 30.
+fn energy_balance(static_drag: f64) {
     let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![], 6, 20.0, 3);
     case.solver.transient_s = 2.0;
+    if let ForcingSource::Turbulence {
+        static_drag_n_per_m, ..
+    } = &mut case.excitation.source
+    {
+        *static_drag_n_per_m = static_drag;
+    }
     let r = simulation::run(&case, RunOptions::default(), &mut NoObserver).unwrap();
     let e = &r.energy;
     let bal = (e.input_power_w - e.dissipated_power_w).abs() / e.input_power_w;
     let tur = (e.input_power_w - r.forcing.w_tur_w).abs() / r.forcing.w_tur_w;
     eprintln!(
-        "input {:.4e} W, dissipated {:.4e} W ({:.2} %), W_tur (Eq. 30, 1/4 convention) {:.4e} W ({:.2} %), residual {:.1e}",
+        "static drag {static_drag:.3} N/m: input {:.4e} W, dissipated {:.4e} W ({:.2} %), W_tur (Eq. 30, 1/4 convention) {:.4e} W ({:.2} %), residual {:.1e}",
         e.input_power_w,
         e.dissipated_power_w,
         bal * 100.0,

@@ -491,16 +491,38 @@ fn linear_system(case: &Case, prep: &Prepared) -> ModalSystem {
     modal_system(prep, &dofs)
 }
 
+/// Sums of the observed support displacements of the linear run.
+struct LinearStats {
+    /// Per support: sum y, sum z, sum y^2, sum z^2.
+    sums: Vec<[f64; 4]>,
+    count: u64,
+    first_analysed: usize,
+}
+
+impl LinearStats {
+    /// Accumulate the observed `[y, z]` per support at step `k`.
+    #[inline]
+    fn observe(&mut self, k: usize, u: &[f64]) {
+        if k > self.first_analysed {
+            self.count += 1;
+            for (s, u) in self.sums.iter_mut().zip(u.chunks_exact(2)) {
+                let (y, z) = (u[0], u[1]);
+                s[0] += y;
+                s[1] += z;
+                s[2] += y * y;
+                s[3] += z * z;
+            }
+        }
+    }
+}
+
 /// Statistics of the linear support-inactive tube, stepped by its own
 /// [`LinearModal`] (alone, or beside the nonlinear run when its energy is
 /// needed) or as the companion of the nonlinear integrator (`lin` is then
 /// `None`); the numbers are the same.
 struct LinearTracker {
     lin: Option<LinearModal>,
-    /// Per support: sum y, sum z, sum y^2, sum z^2.
-    sums: Vec<[f64; 4]>,
-    count: u64,
-    first_analysed: usize,
+    stats: LinearStats,
 }
 
 impl LinearTracker {
@@ -527,25 +549,18 @@ impl LinearTracker {
     fn companion(case: &Case, prep: &Prepared) -> Self {
         LinearTracker {
             lin: None,
-            sums: vec![[0.0; 4]; case.supports.len()],
-            count: 0,
-            first_analysed: prep.first_analysed_step,
+            stats: LinearStats {
+                sums: vec![[0.0; 4]; case.supports.len()],
+                count: 0,
+                first_analysed: prep.first_analysed_step,
+            },
         }
     }
 
-    /// Accumulate the observed `[y, z]` per support at step `k`.
+    /// Accumulate the companion's observations at step `k`.
     #[inline]
     fn observe(&mut self, k: usize, u: &[f64]) {
-        if k > self.first_analysed {
-            self.count += 1;
-            for (s, u) in self.sums.iter_mut().zip(u.chunks_exact(2)) {
-                let (y, z) = (u[0], u[1]);
-                s[0] += y;
-                s[1] += z;
-                s[2] += y * y;
-                s[3] += z * z;
-            }
-        }
+        self.stats.observe(k, u);
     }
 
     /// Step its own linear system to step `k` and observe it.
@@ -553,22 +568,20 @@ impl LinearTracker {
     fn step(&mut self, k: usize, forcing: &ForcingRecords) {
         let Some(lin) = self.lin.as_mut() else { return };
         lin.step(&loads(forcing, k));
-        if k == self.first_analysed {
+        if k == self.stats.first_analysed {
             lin.energy = Default::default();
         }
-        if k > self.first_analysed {
-            let lin = self.lin.take().expect("own linear system");
-            self.observe(k, lin.observed());
-            self.lin = Some(lin);
-        }
+        self.stats.observe(k, lin.observed());
     }
 
     fn finish(self, dt: f64) -> LinearRun {
-        let n = self.count.max(1) as f64;
+        let st = &self.stats;
+        let n = st.count.max(1) as f64;
         let t = n * dt;
         let var = |sum: f64, sq: f64| (sq / n - (sum / n).powi(2)).max(0.0);
+        let tracked = self.lin.as_ref().filter(|l| l.track_energy);
         LinearRun {
-            rms_displacement_m: self
+            rms_displacement_m: st
                 .sums
                 .iter()
                 .map(|s| {
@@ -576,17 +589,9 @@ impl LinearTracker {
                     [vy.sqrt(), vz.sqrt(), (vy + vz).sqrt()]
                 })
                 .collect(),
-            mean_displacement_m: self.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
-            input_power_w: self
-                .lin
-                .as_ref()
-                .filter(|l| l.track_energy)
-                .map(|l| l.energy.input_j / t),
-            dissipated_power_w: self
-                .lin
-                .as_ref()
-                .filter(|l| l.track_energy)
-                .map(|l| l.energy.modal_damping_j / t),
+            mean_displacement_m: st.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
+            input_power_w: tracked.map(|l| l.energy.input_j / t),
+            dissipated_power_w: tracked.map(|l| l.energy.modal_damping_j / t),
         }
     }
 }

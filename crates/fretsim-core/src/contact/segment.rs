@@ -678,61 +678,22 @@ const DN_POLY: [[i64; 3]; 4] = [[0, -6, 6], [1, -4, 3], [0, 6, -6], [0, -2, 3]];
 /// Monomial coefficients of psi_1 = 1 - xi, psi_2 = xi.
 const PSI_POLY: [[i64; 2]; 2] = [[1, -1], [0, 1]];
 
-const fn poly_nn() -> [[[i64; 7]; 4]; 4] {
-    let mut p = [[[0i64; 7]; 4]; 4];
+/// Products of two families of polynomials (monomial coefficients,
+/// increasing powers): `p[i][j] = x_i * y_j`, of degree `M - 1 = A + B - 2`.
+const fn poly_products<const I: usize, const A: usize, const J: usize, const B: usize, const M: usize>(
+    x: &[[i64; A]; I],
+    y: &[[i64; B]; J],
+) -> [[[i64; M]; J]; I] {
+    let mut p = [[[0i64; M]; J]; I];
     let mut i = 0;
-    while i < 4 {
+    while i < I {
         let mut j = 0;
-        while j < 4 {
+        while j < J {
             let mut a = 0;
-            while a < 4 {
+            while a < A {
                 let mut b = 0;
-                while b < 4 {
-                    p[i][j][a + b] += N_POLY[i][a] * N_POLY[j][b];
-                    b += 1;
-                }
-                a += 1;
-            }
-            j += 1;
-        }
-        i += 1;
-    }
-    p
-}
-
-const fn poly_n_dn() -> [[[i64; 6]; 4]; 4] {
-    let mut p = [[[0i64; 6]; 4]; 4];
-    let mut i = 0;
-    while i < 4 {
-        let mut j = 0;
-        while j < 4 {
-            let mut a = 0;
-            while a < 4 {
-                let mut b = 0;
-                while b < 3 {
-                    p[i][j][a + b] += N_POLY[i][a] * DN_POLY[j][b];
-                    b += 1;
-                }
-                a += 1;
-            }
-            j += 1;
-        }
-        i += 1;
-    }
-    p
-}
-
-const fn poly_psi_n() -> [[[i64; 5]; 4]; 2] {
-    let mut p = [[[0i64; 5]; 4]; 2];
-    let mut i = 0;
-    while i < 2 {
-        let mut j = 0;
-        while j < 4 {
-            let mut a = 0;
-            while a < 2 {
-                let mut b = 0;
-                while b < 4 {
-                    p[i][j][a + b] += PSI_POLY[i][a] * N_POLY[j][b];
+                while b < B {
+                    p[i][j][a + b] += x[i][a] * y[j][b];
                     b += 1;
                 }
                 a += 1;
@@ -764,9 +725,9 @@ const fn antiderivative<const I: usize, const J: usize, const M: usize>(p: [[[i6
     a
 }
 
-const A_NN: [[[f64; 7]; 4]; 4] = antiderivative(poly_nn());
-const A_N_DN: [[[f64; 6]; 4]; 4] = antiderivative(poly_n_dn());
-const A_PSI_N: [[[f64; 5]; 4]; 2] = antiderivative(poly_psi_n());
+const A_NN: [[[f64; 7]; 4]; 4] = antiderivative(poly_products(&N_POLY, &N_POLY));
+const A_N_DN: [[[f64; 6]; 4]; 4] = antiderivative(poly_products(&N_POLY, &DN_POLY));
+const A_PSI_N: [[[f64; 5]; 4]; 2] = antiderivative(poly_products(&PSI_POLY, &N_POLY));
 
 const A_N: [[f64; 4]; 4] = {
     let mut a = [[0.0; 4]; 4];

@@ -100,6 +100,30 @@ pub fn flat_bar_pair(clearance_m: f64) -> SupportGeometry {
     ])
 }
 
+/// A single-point stop on the [`single_node`] carrier: one bar with outward
+/// normal +y at `clearance_m`, contact stiffness `stiffness_n_per_m`,
+/// Hunt-Crossley coefficient `alpha_s_per_m` and `friction`; its six contact
+/// DOFs are ux, uy, uz, rx, sy, sz of the node.
+pub fn single_node_stop(
+    clearance_m: f64,
+    stiffness_n_per_m: f64,
+    alpha_s_per_m: f64,
+    friction: Friction,
+) -> crate::contact::SupportContact {
+    let geometry = SupportGeometry::Bars(vec![Bar {
+        normal_angle_rad: 0.0,
+        clearance_m,
+    }]);
+    let stop = Support {
+        name: "stop".into(),
+        contact_stiffness_n_per_m: stiffness_n_per_m,
+        damping_alpha_s_per_m: alpha_s_per_m,
+        friction,
+        ..support(0, geometry, ContactModel::Point)
+    };
+    crate::contact::SupportContact::new(&single_node(), &stop)
+}
+
 /// A support at `node` with the given geometry and model, K = 1e6 N/m, no
 /// impact damping, velocity-limited friction mu = 0.1, V0 = 1 mm/s.
 pub fn support(node: usize, geometry: SupportGeometry, model: ContactModel) -> Support {

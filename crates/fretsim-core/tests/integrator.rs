@@ -2,8 +2,7 @@
 //! single-degree-of-freedom problems with closed-form or independent
 //! solutions.
 
-use fretsim_core::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
-use fretsim_core::contact::SupportContact;
+use fretsim_core::case::Friction;
 use fretsim_core::integrator::{Integrator, ModalSystem};
 use std::f64::consts::PI;
 
@@ -91,19 +90,7 @@ fn average_acceleration_conserves_energy_without_damping() {
 /// A free mass `m` hitting a stiff stop at velocity `v0`: returns the
 /// contact duration and the rebound velocity.
 fn bounce(m: f64, k: f64, alpha: f64, v0: f64, dt: f64) -> (f64, f64) {
-    let support = Support {
-        name: "stop".into(),
-        node: 0,
-        geometry: SupportGeometry::Bars(vec![Bar {
-            normal_angle_rad: 0.0,
-            clearance_m: 0.0,
-        }]),
-        model: ContactModel::Point,
-        contact_stiffness_n_per_m: k,
-        damping_alpha_s_per_m: alpha,
-        friction: Friction::None,
-    };
-    let mut supports = vec![SupportContact::new(&fretsim_core::canonical::single_node(), &support)];
+    let mut supports = vec![fretsim_core::canonical::single_node_stop(0.0, k, alpha, Friction::None)];
     // one rigid-body mode moving uy; mass-normalised shape 1/sqrt(m)
     let mut shapes = vec![0.0; 6];
     shapes[1] = 1.0 / m.sqrt();

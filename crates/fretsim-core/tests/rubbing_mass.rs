@@ -5,8 +5,7 @@
 //! path as the tube: a two-mode modal system (normal y, tangential z, both
 //! rigid-body) with a single-point flat-bar contact.
 
-use fretsim_core::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
-use fretsim_core::contact::SupportContact;
+use fretsim_core::case::Friction;
 use fretsim_core::integrator::{Integrator, ModalSystem};
 
 const K: f64 = 1.0e7; // contact stiffness, N/m
@@ -14,19 +13,7 @@ const FN: f64 = 10.0; // normal force, N
 
 /// Normal work rate (W) and friction power (W) over 4-12 s.
 fn rubbing_mass(friction: Friction, a: f64, dt: f64) -> (f64, f64) {
-    let support = Support {
-        name: "base".into(),
-        node: 0,
-        geometry: SupportGeometry::Bars(vec![Bar {
-            normal_angle_rad: 0.0,
-            clearance_m: 0.0,
-        }]),
-        model: ContactModel::Point,
-        contact_stiffness_n_per_m: K,
-        damping_alpha_s_per_m: 0.0,
-        friction,
-    };
-    let mut supports = vec![SupportContact::new(&fretsim_core::canonical::single_node(), &support)];
+    let mut supports = vec![fretsim_core::canonical::single_node_stop(0.0, K, 0.0, friction)];
     // contact DOFs ux, uy, uz, rx, sy, sz; mode 0 moves uy, mode 1 moves uz
     let mut shapes = vec![0.0; 12];
     shapes[2] = 1.0; // uy, mode 0

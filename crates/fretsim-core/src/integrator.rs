@@ -527,6 +527,16 @@ fn predict_rows<S: Lanes, const M: usize, const L: bool>(
     out
 }
 
+/// Zero the rows of `out` that some band holds (the band sums add to them).
+#[inline(always)]
+fn zero_rows(bands: &[Band], out: &mut [f64]) {
+    for b in bands {
+        for &row in &b.rows {
+            out[row] = 0.0;
+        }
+    }
+}
+
 /// Sum of `phi_r . x` over one band for each of its rows into `out`.
 #[inline(always)]
 fn band_rows<S: Lanes>(b: &Band, x: &[V], out: &mut [f64]) {
@@ -561,11 +571,7 @@ fn predict_segments<S: Lanes, const L: bool>(
     qdl: &mut [V],
 ) {
     let l = [S::splat(lsum[0]), S::splat(lsum[1])];
-    for b in bands {
-        for &row in &b.rows {
-            u[row] = 0.0;
-        }
-    }
+    zero_rows(bands, u);
     for sg in segs {
         let r = sg.lo..sg.hi;
         let (k, q, qd, pc) = (&coef[r.clone()], &q[r.clone()], &qd[r.clone()], &pc[r.clone()]);
@@ -626,11 +632,7 @@ dispatch!(predict_pass, predict_avx, predict_generic,
 /// are left alone).
 #[inline(always)]
 fn reconstruct_generic<S: Lanes>(bands: &[Band], x: &[V], out: &mut [f64]) {
-    for b in bands {
-        for &row in &b.rows {
-            out[row] = 0.0;
-        }
-    }
+    zero_rows(bands, out);
     for b in bands {
         band_rows::<S>(b, x, out);
     }
@@ -776,11 +778,7 @@ fn linear_generic_e<S: Lanes, const E: bool>(
 ) -> [f64; 3] {
     let l = [S::splat(lsum[0]), S::splat(lsum[1])];
     let mut acc = [S::splat(0.0); 3];
-    for b in bands {
-        for &row in &b.rows {
-            obs[row] = 0.0;
-        }
-    }
+    zero_rows(bands, obs);
     for sg in segs {
         let r = sg.lo..sg.hi;
         let (k, q_seg, qd_seg) = (&coef[r.clone()], &mut q[r.clone()], &mut qd[r]);
@@ -836,6 +834,15 @@ fn loads_of(l: &[f64]) -> [f64; MAX_LOAD_PATTERNS] {
     let mut out = [0.0; MAX_LOAD_PATTERNS];
     out[..l.len()].copy_from_slice(l);
     out
+}
+
+/// `L_k,n + L_k,n+1`, the load sums of a trapezoidal step.
+fn load_sums(now: [f64; MAX_LOAD_PATTERNS], next: [f64; MAX_LOAD_PATTERNS]) -> [f64; MAX_LOAD_PATTERNS] {
+    let mut s = [0.0; MAX_LOAD_PATTERNS];
+    for k in 0..MAX_LOAD_PATTERNS {
+        s[k] = now[k] + next[k];
+    }
+    s
 }
 
 /// Work of the external force and of modal damping over a step from the
@@ -1202,10 +1209,7 @@ impl Integrator {
     pub fn step(&mut self, st: &mut State, loads_next: &[f64], supports: &mut [SupportContact]) -> u32 {
         let two_dt = 2.0 / self.dt;
         let next = loads_of(loads_next);
-        let mut lsum = [0.0; MAX_LOAD_PATTERNS];
-        for k in 0..MAX_LOAD_PATTERNS {
-            lsum[k] = st.loads[k] + next[k];
-        }
+        let lsum = load_sums(st.loads, next);
         // contact-free prediction: y* = T y_n + h (Q_n + Q_n+1 + p_c,n),
         // and the contact DOFs there, u* = phi_c q*
         predict_pass(
@@ -1393,10 +1397,7 @@ impl LinearModal {
     /// Advance one step to the load scalars `loads_next`.
     pub fn step(&mut self, loads_next: &[f64]) {
         let next = loads_of(loads_next);
-        let mut lsum = [0.0; MAX_LOAD_PATTERNS];
-        for k in 0..MAX_LOAD_PATTERNS {
-            lsum[k] = self.loads[k] + next[k];
-        }
+        let lsum = load_sums(self.loads, next);
         let sums = linear_pass(
             &self.coef,
             &self.segs,
@@ -1587,7 +1588,7 @@ mod tests {
     fn companion_gives_the_numbers_of_a_linear_modal() {
         // a contact system (one DOF, a stiff stop) carrying a linear
         // companion that observes two rows; against a separate LinearModal
-        use crate::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
+        use crate::case::Friction;
         let omega = vec![120.0, 800.0, 3100.0, 9000.0, 21000.0, 40000.0];
         let nm = omega.len();
         let g0: Vec<f64> = (0..nm).map(|i| 0.4 - 0.07 * i as f64).collect();
@@ -1604,19 +1605,7 @@ mod tests {
         for (i, x) in shapes[nm..2 * nm].iter_mut().enumerate() {
             *x = 0.5 / (1.0 + i as f64); // the uy row
         }
-        let support = Support {
-            name: "stop".into(),
-            node: 0,
-            geometry: SupportGeometry::Bars(vec![Bar {
-                normal_angle_rad: 0.0,
-                clearance_m: 1e-6,
-            }]),
-            model: ContactModel::Point,
-            contact_stiffness_n_per_m: 1e6,
-            damping_alpha_s_per_m: 0.0,
-            friction: Friction::None,
-        };
-        let mut supports = vec![SupportContact::new(&crate::canonical::single_node(), &support)];
+        let mut supports = vec![crate::canonical::single_node_stop(1e-6, 1e6, 0.0, Friction::None)];
         let sys = ModalSystem {
             contact_shapes: shapes,
             n_contact_dofs: 6,

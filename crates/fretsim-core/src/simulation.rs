@@ -830,18 +830,14 @@ fn nonlinear_run(
     );
     // the static part of the forcing is a potential (energy balance)
     integ.set_static_loads(&prep.mean_force_n_per_m);
+    let q0 = static_start(prep);
     if let Some(l) = linear.as_deref() {
         if l.lin.is_none() {
             let obs = linear_system(case, prep);
-            integ.attach_companion(
-                &obs.contact_shapes,
-                obs.n_contact_dofs,
-                &static_start(prep),
-                &vec![0.0; nm],
-            );
+            integ.attach_companion(&obs.contact_shapes, obs.n_contact_dofs, &q0, &vec![0.0; nm]);
         }
     }
-    let mut st: State = integ.initial_state(static_start(prep), vec![0.0; nm], &loads(forcing, 0), &mut supports);
+    let mut st: State = integ.initial_state(q0, vec![0.0; nm], &loads(forcing, 0), &mut supports);
     let decimation = ((0.5 / PSD_NYQUIST_HZ) / prep.dt_s).floor().max(1.0) as usize;
     let analysed = prep.n_steps - prep.first_analysed_step;
     let mut acc: Vec<SupportAccumulator> = supports

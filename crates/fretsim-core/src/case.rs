@@ -114,7 +114,26 @@ pub enum ContactModel {
         width_m: f64,
         /// Distributed gap stiffness K_g (N/m per m of contact length, N/m^2).
         gap_stiffness_n_per_m2: f64,
+        /// Force law of the contact at the support edges.
+        edge_contact: EdgeContact,
     },
+}
+
+/// Force law of a finite-width support's edge contact (the tube touching
+/// the support beyond its principal contact node).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EdgeContact {
+    /// No concentrated spring: the distributed gap stiffness K_g acts over
+    /// the penetrating part of the support extent, up to its edge, whether
+    /// or not the principal contact node touches. The support force derives
+    /// from one potential, so it is conservative (the default).
+    #[default]
+    Distributed,
+    /// HWD05's literal rule: a concentrated spring K_spr at the support
+    /// edge while the principal contact node touches no surface, the
+    /// distributed stiffness otherwise. The switch is a force jump, so the
+    /// law is not conservative: it can put energy into the tube.
+    Hwd05,
 }
 
 /// Friction law of a support.

@@ -14,14 +14,18 @@
 //!   (negative dot product with the previous step's), the anchor `x0` being
 //!   the position at that step, offset so that the spring carries the
 //!   sliding force (continuity); a new contact starts in adherence.
-//! - **FBFM** (force-balance, Tan & Rogers 1996): sticking is tested when
-//!   `|v| < V0` (or when the velocity reverses within the step, or the contact
-//!   was sticking). The sticking force is the one that balances the other
-//!   forces at the contact (Eq. 14); in the modal Newmark step it is the force
-//!   that makes the contact point's sliding velocity vanish at the end of the
-//!   step, computed by the contact module from the step's linear flexibility.
-//!   The contact sticks when `|F| <= mu_s Fn` (Eq. 15), otherwise it slips with
-//!   `mu_d Fn` in the direction of the would-be sticking force.
+//! - **FBFM** (force-balance, Tan & Rogers 1996): the friction force of a
+//!   sticking contact balances the other forces at the contact (Eq. 14); in
+//!   the modal Newmark step it is the force that makes the contact point's
+//!   sliding velocity vanish at the end of the step. All FBFM contacts of a
+//!   support are solved together as the step's Coulomb problem
+//!   ([`crate::contact::coulomb`]): stick with `|F| <= r`, or slide with
+//!   `|F| = r` against the end-of-step sliding velocity, `r` the capacity.
+//!   Sticking is tested (capacity `mu_s Fn`, Eq. 15) for a contact that
+//!   stuck at the last step, is new, or slid slower than `V0`; a contact
+//!   sliding faster, or one that broke away earlier in the step, has the
+//!   capacity `mu_d Fn`. The programme is convex and its solution dissipates
+//!   at every contact, whatever the coupling between them.
 
 use crate::case::Friction;
 
@@ -39,10 +43,10 @@ pub struct FrictionSlot {
     pub prev_velocity: [f64; 2],
     /// The contact carried a normal force at the last committed step.
     pub in_contact: bool,
-    /// Within the current step: the contact became a stick candidate (FBFM)
-    /// or broke away (SDFM) in an earlier pseudo-force iteration. Latching
-    /// these decisions for the rest of the step keeps the iteration from
-    /// toggling between stick and slip; cleared at commit.
+    /// Within the current step: the contact broke away (SDFM, FBFM) in an
+    /// earlier pseudo-force iteration. Latching the decision for the rest of
+    /// the step keeps the iteration from toggling between stick and slip;
+    /// cleared at commit.
     pub latched: bool,
     /// SDFM: direction of the adherence force at break-away, the direction
     /// of the sliding friction force for the rest of that step.
@@ -60,9 +64,15 @@ pub enum FrictionTrial {
         /// The contact is in adherence (no sliding).
         sticking: bool,
     },
-    /// FBFM: the contact may stick; the caller computes the balancing force
-    /// and calls [`resolve_stick`].
-    StickCandidate,
+    /// FBFM: the force follows from the step's Coulomb problem
+    /// ([`crate::contact::coulomb`]) with this friction capacity.
+    Implicit {
+        /// Largest friction force the contact can carry, `mu Fn` (N).
+        capacity_n: f64,
+        /// The capacity is the static one (`mu_s Fn`, sticking tested):
+        /// a contact that reaches it breaks away and slides with `mu_d Fn`.
+        static_capacity: bool,
+    },
 }
 
 #[inline]
@@ -150,43 +160,20 @@ pub fn trial(law: &Friction, slot: &FrictionSlot, fn_n: f64, v: [f64; 2], pos: [
             }
         }
         Friction::ForceBalance {
-            mu_dynamic, v0_m_per_s, ..
+            mu_static,
+            mu_dynamic,
+            v0_m_per_s,
         } => {
-            let reversed = slot.in_contact && (v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1]) < 0.0;
-            let slow = norm2(v) < v0_m_per_s || norm2(slot.prev_velocity) < v0_m_per_s;
-            if (slot.sticking && slot.in_contact) || slow || reversed || slot.latched {
-                FrictionTrial::StickCandidate
-            } else {
-                FrictionTrial::Force {
-                    force: opposing(v, mu_dynamic * fn_n),
-                    sticking: false,
-                }
+            // decided from the committed memory only, so that the decision
+            // cannot toggle between the iterations of a step
+            let tested = !slot.latched
+                && (!slot.in_contact || slot.sticking || norm2(slot.prev_velocity) < v0_m_per_s);
+            let mu = if tested { mu_static } else { mu_dynamic };
+            FrictionTrial::Implicit {
+                capacity_n: mu * fn_n,
+                static_capacity: tested && mu_static > mu_dynamic,
             }
         }
-    }
-}
-
-/// FBFM: given the balancing (sticking) force `lambda` of a stick candidate,
-/// return the friction force and whether the contact sticks (Eq. 15).
-pub fn resolve_stick(law: &Friction, fn_n: f64, lambda: [f64; 2]) -> ([f64; 2], bool) {
-    let (mu_s, mu_d) = match *law {
-        Friction::ForceBalance {
-            mu_static, mu_dynamic, ..
-        }
-        | Friction::SpringDamper {
-            mu_static, mu_dynamic, ..
-        } => (mu_static, mu_dynamic),
-        Friction::VelocityLimited { mu, .. } => (mu, mu),
-        Friction::None => (0.0, 0.0),
-    };
-    let lm = norm2(lambda);
-    if lm <= mu_s * fn_n {
-        (lambda, true)
-    } else if lm > 0.0 {
-        let s = mu_d * fn_n / lm;
-        ([lambda[0] * s, lambda[1] * s], false)
-    } else {
-        ([0.0, 0.0], false)
     }
 }
 
@@ -242,7 +229,6 @@ pub fn commit(
 /// step's iterations (see [`FrictionSlot::latched`]).
 pub fn latch(law: &Friction, slot: &mut FrictionSlot, outcome: &FrictionTrial) {
     match (law, outcome) {
-        (Friction::ForceBalance { .. }, FrictionTrial::StickCandidate) => slot.latched = true,
         (Friction::SpringDamper { .. }, FrictionTrial::Force { sticking: false, force })
             if slot.sticking && slot.in_contact && !slot.latched =>
         {
@@ -256,9 +242,10 @@ pub fn latch(law: &Friction, slot: &mut FrictionSlot, outcome: &FrictionTrial) {
     }
 }
 
-/// Is this law one whose stick force the contact module must solve for?
-pub fn needs_stick_solve(law: &Friction) -> bool {
-    matches!(law, Friction::ForceBalance { .. })
+/// FBFM: a contact solved with its static capacity reached it, so it
+/// breaks away: it keeps the dynamic capacity for the rest of the step.
+pub fn break_away(slot: &mut FrictionSlot) {
+    slot.latched = true;
 }
 
 #[cfg(test)]
@@ -283,16 +270,40 @@ mod tests {
     }
 
     #[test]
-    fn fbfm_stick_force_is_capped_by_static_friction() {
+    fn fbfm_tests_sticking_from_the_committed_memory_only() {
         let law = Friction::ForceBalance {
             mu_static: 0.2,
             mu_dynamic: 0.1,
             v0_m_per_s: 1e-4,
         };
-        let (f, st) = resolve_stick(&law, 10.0, [1.5, 0.0]);
-        assert!(st && f == [1.5, 0.0]);
-        let (f, st) = resolve_stick(&law, 10.0, [3.0, 4.0]);
-        assert!(!st);
-        assert!((norm2(f) - 1.0).abs() < 1e-12 && (f[0] / f[1] - 0.75).abs() < 1e-12);
+        let cap = |slot: &FrictionSlot, v: [f64; 2]| match trial(&law, slot, 10.0, v, [0.0; 2]) {
+            FrictionTrial::Implicit {
+                capacity_n,
+                static_capacity,
+            } => (capacity_n, static_capacity),
+            other => panic!("FBFM is implicit, got {other:?}"),
+        };
+        // a new contact is tested for sticking, whatever its velocity
+        let new = FrictionSlot::default();
+        assert_eq!(cap(&new, [1.0, 0.0]), (2.0, true));
+        // a fast-sliding contact has the dynamic capacity; the trial
+        // velocity does not change that within the step
+        let sliding = FrictionSlot {
+            in_contact: true,
+            prev_velocity: [1e-2, 0.0],
+            ..FrictionSlot::default()
+        };
+        assert!((cap(&sliding, [0.0, 0.0]).0 - 1.0).abs() < 1e-15);
+        // once broken away within a step, dynamic until the commit
+        let mut stuck = FrictionSlot {
+            in_contact: true,
+            sticking: true,
+            ..FrictionSlot::default()
+        };
+        assert_eq!(cap(&stuck, [0.0, 0.0]), (2.0, true));
+        break_away(&mut stuck);
+        assert!((cap(&stuck, [0.0, 0.0]).0 - 1.0).abs() < 1e-15);
+        commit(&law, &mut stuck, 10.0, [0.0; 2], [0.0; 2], [0.0; 2], true);
+        assert_eq!(cap(&stuck, [0.0, 0.0]), (2.0, true));
     }
 }

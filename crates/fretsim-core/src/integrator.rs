@@ -117,8 +117,17 @@ pub struct IterationStats {
     pub total_iterations: u64,
     /// Largest iteration count of one step.
     pub max_iterations: u32,
-    /// Steps that reached the iteration cap without converging.
+    /// Steps whose force solve did not converge, even with the Newton
+    /// fallback (a run stops at the first: see `first_failure`).
     pub capped_steps: u64,
+    /// Steps whose fixed-point iteration stalled or reached its cap and
+    /// were solved by the Newton fallback.
+    pub newton_steps: u64,
+    /// Newton iterations over those steps.
+    pub newton_iterations: u64,
+    /// The first unconverged step: its time (s) and the index of the
+    /// support with the largest force residual.
+    pub first_failure: Option<(f64, usize)>,
 }
 
 impl IterationStats {
@@ -887,11 +896,232 @@ struct PseudoForce<'a> {
     max_iter: u32,
 }
 
+/// How a step's force solve went.
+#[derive(Debug, Clone, Copy)]
+struct Solve {
+    /// Fixed-point iterations (evaluations of the contact forces).
+    iters: u32,
+    /// Newton iterations of the fallback (0 when not needed).
+    newton: u32,
+    /// The force converged to eps_F.
+    converged: bool,
+    /// Index of the support with the largest residual (when unconverged).
+    worst_support: usize,
+    /// Contact work over the step (J).
+    work: f64,
+}
+
+/// Fixed-point iterations after which a slowly contracting iteration
+/// (worse than 0.9 per iteration over three iterations) hands over to the
+/// Newton fallback.
+const STALL_AFTER: u32 = 12;
+/// Newton iteration cap of the fallback.
+const NEWTON_MAX: u32 = 40;
+/// Iteration cap of the Aitken-relaxed fallback.
+const AITKEN_MAX: u32 = 100;
+
+/// One evaluation of the contact forces for the iterate `f`: the contact
+/// DOFs `u* + G f`, `v* + (2/dt) G f`, and the supports' forces there into
+/// `f_out`. Returns the squared norms `|f_out - f|^2` and `|f_out|^2` over
+/// the active DOFs.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn evaluate_at(
+    p: &PseudoForce<'_>,
+    u_star: &[f64],
+    v_star: &[f64],
+    u_try: &mut [f64],
+    v_try: &mut [f64],
+    f: &[f64],
+    f_out: &mut [f64],
+    gf: &mut [f64],
+    supports: &mut [SupportContact],
+) -> (f64, f64) {
+    let two_dt = p.two_dt;
+    flex_times(p.cols, p.ranges, p.active, f, gf);
+    for (&a, &g) in p.active.iter().zip(gf.iter()) {
+        u_try[a] = u_star[a] + g;
+        v_try[a] = v_star[a] + two_dt * g;
+    }
+    for (k, s) in supports.iter_mut().enumerate() {
+        let (a, b) = (p.offsets[k], p.offsets[k + 1]);
+        s.evaluate(&u_try[a..b], &v_try[a..b], &f[a..b], two_dt, &mut f_out[a..b]);
+    }
+    let mut dn = 0.0;
+    let mut fnrm = 0.0;
+    for &a in p.active {
+        let d = f_out[a] - f[a];
+        dn += d * d;
+        fnrm += f_out[a] * f_out[a];
+    }
+    (dn, fnrm)
+}
+
+/// Aitken-relaxed fixed-point iteration `f <- f + w R(f)`, `R = F(f) - f`,
+/// the relaxation `w` updated from the last two residuals
+/// (`w_k+1 = -w_k R_k . (R_k+1 - R_k) / |R_k+1 - R_k|^2`): the first fallback
+/// of a fixed-point iteration that oscillates (a contraction factor below
+/// -1, e.g. friction and normal force feeding each other in a wedge). On
+/// return `f` holds the last evaluated force and `f_eval` the iterate it
+/// was evaluated at. Returns the iterations and whether it converged.
+#[allow(clippy::too_many_arguments)]
+fn aitken(
+    p: &PseudoForce<'_>,
+    u_star: &[f64],
+    v_star: &[f64],
+    u_try: &mut [f64],
+    v_try: &mut [f64],
+    f: &mut [f64],
+    f_eval: &mut [f64],
+    gf: &mut [f64],
+    supports: &mut [SupportContact],
+) -> (u32, bool) {
+    let nc = f.len();
+    let mut r_old = vec![0.0; nc];
+    let mut r_new = vec![0.0; nc];
+    let mut omega: f64 = 0.5;
+    let mut it = 0;
+    let mut converged = false;
+    while it < AITKEN_MAX {
+        it += 1;
+        let (dn, fn2) = evaluate_at(p, u_star, v_star, u_try, v_try, f, f_eval, gf, supports);
+        if dn <= p.tol * p.tol * fn2 {
+            converged = true;
+            break;
+        }
+        for &a in p.active {
+            r_new[a] = f_eval[a] - f[a];
+        }
+        if it > 1 {
+            let (mut num, mut den) = (0.0, 0.0);
+            for &a in p.active {
+                let d = r_new[a] - r_old[a];
+                num += r_old[a] * d;
+                den += d * d;
+            }
+            if den > 0.0 {
+                omega = (-omega * num / den).clamp(1e-3, 1.0);
+            }
+        }
+        for &a in p.active {
+            f[a] += omega * r_new[a];
+        }
+        std::mem::swap(&mut r_old, &mut r_new);
+    }
+    // f_eval = F(f_k) and f = f_k (converged), or f = f_k + w R_k: make f
+    // the evaluated force and f_eval the iterate
+    if converged {
+        f.swap_with_slice(f_eval);
+    } else {
+        for &a in p.active {
+            f_eval[a] = f[a] - omega * r_old[a];
+            let last = f_eval[a] + r_old[a];
+            f[a] = last;
+        }
+    }
+    (it, converged)
+}
+
+/// Newton's method on the condensed contact problem `R(f) = F(f) - f = 0`
+/// (`F` the contact forces at the DOFs `u* + G f`), the fallback of a
+/// fixed-point iteration that stalls: the Jacobian `I - dF/df` by forward
+/// differences over the active DOFs (the friction memory of the supports
+/// restored around each), a backtracking line search on `|R|`. On entry
+/// `f` is the last iterate; on return `f` holds the last evaluated force
+/// `F(f_k)` and the supports' outputs are those of that evaluation.
+/// Returns the Newton iterations and whether `|R| <= eps_F |F|` was
+/// reached.
+#[allow(clippy::too_many_arguments)]
+fn newton(
+    p: &PseudoForce<'_>,
+    u_star: &[f64],
+    v_star: &[f64],
+    u_try: &mut [f64],
+    v_try: &mut [f64],
+    f: &mut [f64],
+    f_eval: &mut [f64],
+    gf: &mut [f64],
+    supports: &mut [SupportContact],
+) -> (u32, bool) {
+    let na = p.active.len();
+    let nc = f.len();
+    let mut phi = vec![0.0; nc];
+    let mut f_try = vec![0.0; nc];
+    let mut jac = nalgebra::DMatrix::<f64>::zeros(na, na);
+    let (mut dn, mut fn2) = evaluate_at(p, u_star, v_star, u_try, v_try, f, &mut phi, gf, supports);
+    let mut converged = dn <= p.tol * p.tol * fn2;
+    let mut it = 0;
+    while !converged && it < NEWTON_MAX {
+        it += 1;
+        let memory: Vec<_> = supports.iter().map(|s| s.memory()).collect();
+        let restore = |sup: &mut [SupportContact]| {
+            for (s, m) in sup.iter_mut().zip(&memory) {
+                s.set_memory(m);
+            }
+        };
+        let fmax = p.active.iter().fold(0.0f64, |m, &a| m.max(f[a].abs()).max(phi[a].abs()));
+        for (j, &b) in p.active.iter().enumerate() {
+            let h = 1e-7 * f[b].abs().max(1e-4 * fmax).max(1e-300);
+            f_try.copy_from_slice(f);
+            f_try[b] += h;
+            restore(supports);
+            evaluate_at(p, u_star, v_star, u_try, v_try, &f_try, f_eval, gf, supports);
+            for (i, &a) in p.active.iter().enumerate() {
+                let d = (f_eval[a] - phi[a]) / h;
+                jac[(i, j)] = if i == j { 1.0 - d } else { -d };
+            }
+        }
+        let rhs = nalgebra::DVector::from_fn(na, |i, _| phi[p.active[i]] - f[p.active[i]]);
+        let Some(step) = jac.clone().lu().solve(&rhs) else {
+            restore(supports);
+            break;
+        };
+        // backtracking on |R|
+        let r0 = dn.sqrt();
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..12 {
+            f_try.copy_from_slice(f);
+            for (i, &a) in p.active.iter().enumerate() {
+                f_try[a] += alpha * step[i];
+            }
+            restore(supports);
+            let (d, n2) = evaluate_at(p, u_star, v_star, u_try, v_try, &f_try, f_eval, gf, supports);
+            if d.sqrt() <= (1.0 - 1e-4 * alpha) * r0 || d <= p.tol * p.tol * n2 {
+                f.copy_from_slice(&f_try);
+                phi.copy_from_slice(f_eval);
+                dn = d;
+                fn2 = n2;
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            // no descent: keep the iterate, evaluated once more so that the
+            // supports' memory is that of `f`
+            restore(supports);
+            let (d, n2) = evaluate_at(p, u_star, v_star, u_try, v_try, f, &mut phi, gf, supports);
+            dn = d;
+            fn2 = n2;
+            converged = dn <= p.tol * p.tol * fn2;
+            break;
+        }
+        converged = dn <= p.tol * p.tol * fn2;
+    }
+    // on return f_eval holds the last iterate, so that F(f) - f is the
+    // residual the caller reports
+    f_eval.copy_from_slice(f);
+    f.copy_from_slice(&phi);
+    (it, converged)
+}
+
 /// The pseudo-force iteration of a step from the contact-free prediction
 /// `u*`: on return the state's contact DOFs, velocities and forces are
-/// those of the step's end. Returns the iteration count, whether it hit the
-/// cap, and the contact work over the step (J). A free function over
-/// slices, so that the compiler keeps every array in registers.
+/// those of the step's end. The fixed-point iteration of HWD05 Sect. 2.3
+/// first; when it stalls or reaches its cap, [`newton`] on the condensed
+/// problem. A free function over slices, so that the compiler keeps every
+/// array in registers.
 #[allow(clippy::too_many_arguments)]
 fn pseudo_force(
     p: PseudoForce<'_>,
@@ -907,7 +1137,7 @@ fn pseudo_force(
     v_c: &mut [f64],
     f_c: &mut [f64],
     supports: &mut [SupportContact],
-) -> (u32, bool, f64) {
+) -> Solve {
     let two_dt = p.two_dt;
     for &a in p.active {
         // formed once per step from the Newmark relation; the difference
@@ -923,33 +1153,45 @@ fn pseudo_force(
     }
     f_last.copy_from_slice(f_c);
     let mut iters = 0u32;
-    let mut capped = false;
+    let mut newton_iters = 0u32;
+    let mut converged;
+    let mut history = [f64::INFINITY; 4];
     loop {
         iters += 1;
-        flex_times(p.cols, p.ranges, p.active, f_old, gf);
-        for (&a, &g) in p.active.iter().zip(gf.iter()) {
-            u_try[a] = u_star[a] + g;
-            v_try[a] = v_star[a] + two_dt * g;
-        }
-        for (k, s) in supports.iter_mut().enumerate() {
-            let (a, b) = (p.offsets[k], p.offsets[k + 1]);
-            s.evaluate(&u_try[a..b], &v_try[a..b], &f_old[a..b], two_dt, &mut f_new[a..b]);
-        }
-        let mut dn = 0.0;
-        let mut fnrm = 0.0;
-        for &a in p.active {
-            let d = f_new[a] - f_old[a];
-            dn += d * d;
-            fnrm += f_new[a] * f_new[a];
-        }
-        let converged = dn <= p.tol * p.tol * fnrm;
+        let (dn, fnrm) = evaluate_at(&p, u_star, v_star, u_try, v_try, f_old, f_new, gf, supports);
+        converged = dn <= p.tol * p.tol * fnrm;
         std::mem::swap(&mut f_old, &mut f_new);
         if converged {
             break;
         }
-        if iters >= p.max_iter {
-            capped = true;
+        history.rotate_left(1);
+        history[3] = dn;
+        // contraction worse than 0.9 per iteration over three iterations
+        let stalled = iters >= STALL_AFTER && history[3] > 0.729 * 0.729 * history[0];
+        if stalled || iters >= p.max_iter {
+            let (n, ok) = aitken(&p, u_star, v_star, u_try, v_try, f_old, f_new, gf, supports);
+            newton_iters = n;
+            converged = ok;
+            if !ok {
+                let (n, ok) = newton(&p, u_star, v_star, u_try, v_try, f_old, f_new, gf, supports);
+                newton_iters += n.max(1);
+                converged = ok;
+            }
             break;
+        }
+    }
+    let mut worst_support = 0;
+    if !converged {
+        // the support with the largest residual, for the error message
+        let mut worst = -1.0;
+        for k in 0..supports.len() {
+            let r: f64 = (p.offsets[k]..p.offsets[k + 1])
+                .map(|a| (f_old[a] - f_new[a]).powi(2))
+                .sum();
+            if r > worst {
+                worst = r;
+                worst_support = k;
+            }
         }
     }
     // forces on DOFs no mode moves do no work and are dropped
@@ -972,7 +1214,13 @@ fn pseudo_force(
         s.commit();
     }
     f_c.copy_from_slice(f_old);
-    (iters, capped, work)
+    Solve {
+        iters,
+        newton: newton_iters,
+        converged,
+        worst_support,
+        work,
+    }
 }
 
 /// The modal Newmark pseudo-force integrator.
@@ -1256,11 +1504,18 @@ impl Integrator {
                 &mut st.f_c,
                 supports,
             );
-            iters = out.0;
-            if out.1 {
-                self.stats.capped_steps += 1;
+            iters = out.iters;
+            if out.newton > 0 {
+                self.stats.newton_steps += 1;
+                self.stats.newton_iterations += out.newton as u64;
             }
-            self.energy.contact_work_j += out.2;
+            if !out.converged {
+                self.stats.capped_steps += 1;
+                if self.stats.first_failure.is_none() {
+                    self.stats.first_failure = Some((st.time_s + self.dt, out.worst_support));
+                }
+            }
+            self.energy.contact_work_j += out.work;
         }
         let free = st.f_c.iter().all(|&x| x == 0.0);
         let sums = if free && st.free {

@@ -22,7 +22,9 @@
 //!   pseudo-force iteration of HWD05 Sect. 2.3;
 //! - [`stats`]: the statistics of the field (r.m.s. impact force, contact
 //!   ratio, work rate, contact pressure) accumulated while stepping;
-//! - [`simulation`]: the driver that ties a [`case::Case`] to a result.
+//! - [`simulation`]: the driver that ties a [`case::Case`] to a result;
+//! - [`wear`]: the work-rate wear law, scar geometries and the growth of the
+//!   clearance with wear (HWD05 Sect. 4).
 #![deny(missing_docs)]
 
 pub mod beam;
@@ -37,6 +39,7 @@ pub mod shape;
 pub mod simulation;
 pub mod stats;
 pub mod tube;
+pub mod wear;
 
 /// Version of this crate, recorded in every output.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

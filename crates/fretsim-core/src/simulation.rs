@@ -16,7 +16,7 @@
 //! synthesised at the same time, and steps 3 and 4 run side by side; the
 //! numbers do not depend on the thread count.
 
-use crate::case::{Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
+use crate::case::{EdgeContact, Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
 use crate::contact::{ContactType, SupportContact};
 use crate::excitation::{self, ExcitationError};
 use crate::integrator::{Integrator, IterationStats, LinearModal, ModalSystem, State};
@@ -53,6 +53,19 @@ pub enum SimulationError {
         time_s: f64,
         /// Step.
         step: u64,
+    },
+    /// A step's contact force solve did not converge, even with the Newton
+    /// fallback.
+    #[error(
+        "the contact force solve did not converge to eps_F = {tolerance:e} at t = {time_s} s (support {support:?}, largest residual), neither by the pseudo-force iteration nor by the Newton fallback; reduce solver.dt_s or loosen solver.tolerance"
+    )]
+    ForceSolve {
+        /// Time (s).
+        time_s: f64,
+        /// Support name.
+        support: String,
+        /// The tolerance eps_F.
+        tolerance: f64,
     },
 }
 
@@ -627,8 +640,17 @@ pub struct SolverSummary {
     pub mean_iterations: f64,
     /// Largest iteration count of one step.
     pub max_iterations: u32,
-    /// Steps that hit the iteration cap.
+    /// Steps whose force solve did not converge (always 0 in a finished
+    /// run: an unconverged step stops the run with an error).
     pub capped_steps: u64,
+    /// Steps solved by the Newton fallback after the fixed-point
+    /// iteration stalled or reached `solver.max_iterations`.
+    pub newton_steps: u64,
+    /// Newton iterations over those steps.
+    pub newton_iterations: u64,
+    /// Largest block Gauss-Seidel sweep count of one force-balance
+    /// friction solve.
+    pub max_coulomb_sweeps: usize,
     /// Wall time (s), filled by the caller.
     pub wall_s: f64,
 }
@@ -796,6 +818,7 @@ const PSD_NYQUIST_HZ: f64 = 2500.0;
 
 struct NonlinearOutcome {
     acc: Vec<SupportAccumulator>,
+    max_coulomb_sweeps: usize,
     stats: IterationStats,
     energy: EnergySummary,
     psd_dt: f64,
@@ -861,6 +884,13 @@ fn nonlinear_run(
     let mut u_start = contact_energy(&supports);
     for k in 1..=prep.n_steps {
         integ.step(&mut st, &loads(forcing, k), &mut supports);
+        if let Some((time_s, i)) = integ.stats.first_failure {
+            return Err(SimulationError::ForceSolve {
+                time_s,
+                support: supports[i].name.clone(),
+                tolerance: case.solver.tolerance,
+            });
+        }
         if let Some(l) = linear.as_deref_mut() {
             match integ.companion_observed() {
                 Some(u) => l.observe(k, u),
@@ -932,6 +962,7 @@ fn nonlinear_run(
     };
     Ok(NonlinearOutcome {
         acc,
+        max_coulomb_sweeps: supports.iter().map(|s| s.max_coulomb_sweeps).max().unwrap_or(0),
         stats: integ.stats,
         energy,
         psd_dt: decimation as f64 * prep.dt_s,
@@ -1053,11 +1084,45 @@ fn summarise(
         });
     }
     let mut warnings = prep.warnings.clone();
-    if nl.stats.capped_steps > 0 {
+    // passivity: contact and friction can only take energy out of the tube
+    let input_w = nl.energy.input_power_w;
+    let floor = 0.01 * input_w.abs();
+    if nl.energy.contact_dissipated_power_w < -floor {
+        let edge_laws: Vec<&str> = case
+            .supports
+            .iter()
+            .filter(|s| {
+                matches!(
+                    s.model,
+                    ContactModel::FiniteWidth {
+                        edge_contact: EdgeContact::Hwd05,
+                        ..
+                    }
+                )
+            })
+            .map(|s| s.name.as_str())
+            .collect();
+        let cause = if edge_laws.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; supports {edge_laws:?} use edge_contact = \"hwd05\", whose switch between the edge spring and the gap stiffness is not conservative"
+            )
+        };
         warnings.push(format!(
-            "{} of {} steps reached the pseudo-force iteration cap ({}) without converging to eps_F = {:e}",
-            nl.stats.capped_steps, nl.stats.steps, case.solver.max_iterations, case.solver.tolerance
+            "passivity: the contact put energy into the tube: contact dissipated power {:.3e} W against an input power of {:.3e} W ({:.1} %){cause}",
+            nl.energy.contact_dissipated_power_w,
+            input_w,
+            100.0 * nl.energy.contact_dissipated_power_w / input_w.abs().max(f64::MIN_POSITIVE)
         ));
+    }
+    for s in &supports {
+        if s.total.friction_power_w < -floor {
+            warnings.push(format!(
+                "passivity: friction at support {:?} did net work on the tube: friction power {:.3e} W against an input power of {:.3e} W",
+                s.name, s.total.friction_power_w, input_w
+            ));
+        }
     }
     // a record that is not yet stationary: the tube's stored energy still
     // changes by much of the input work (the start-up transient decays
@@ -1090,6 +1155,9 @@ fn summarise(
             mean_iterations: nl.stats.mean_iterations(),
             max_iterations: nl.stats.max_iterations,
             capped_steps: nl.stats.capped_steps,
+            newton_steps: nl.stats.newton_steps,
+            newton_iterations: nl.stats.newton_iterations,
+            max_coulomb_sweeps: nl.max_coulomb_sweeps,
             wall_s: 0.0,
         },
         energy: nl.energy,

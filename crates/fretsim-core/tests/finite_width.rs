@@ -4,7 +4,7 @@
 //! not of converged statistics.
 
 use fretsim_core::canonical;
-use fretsim_core::case::{Bar, Case, ContactModel, ForcingSource, Friction, SupportGeometry};
+use fretsim_core::case::{EdgeContact, Bar, Case, ContactModel, ForcingSource, Friction, SupportGeometry};
 use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
 
 const KG: f64 = 2e8;
@@ -39,6 +39,7 @@ fn width(w: f64, kg: f64) -> ContactModel {
     ContactModel::FiniteWidth {
         width_m: w,
         gap_stiffness_n_per_m2: kg,
+        edge_contact: EdgeContact::default(),
     }
 }
 

@@ -4,7 +4,7 @@
 //! are compared bit for bit.
 
 use fretsim_core::canonical;
-use fretsim_core::case::{Bar, ContactModel, Friction, SupportGeometry};
+use fretsim_core::case::{EdgeContact, Bar, ContactModel, Friction, SupportGeometry};
 use fretsim_core::integrator::set_portable_kernels;
 use fretsim_core::simulation::{self, NoObserver, RunOptions};
 
@@ -25,6 +25,7 @@ fn portable_and_avx_kernels_give_identical_runs() {
         ContactModel::FiniteWidth {
             width_m: 0.015,
             gap_stiffness_n_per_m2: 2e8,
+            edge_contact: EdgeContact::default(),
         },
     ];
     for model in models {

@@ -165,6 +165,10 @@ pub struct SupportSpec {
     /// `finite_width`: distributed gap stiffness (N/m^2); default 2e8.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gap_stiffness_n_per_m2: Option<f64>,
+    /// `finite_width`: force law at the support edges, `"distributed"`
+    /// (default, conservative) or `"hwd05"` (the paper's edge spring).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edge_contact: Option<String>,
     /// Concentrated contact stiffness (N/m); default 1e6.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_stiffness_n_per_m: Option<f64>,

@@ -22,7 +22,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use fretsim_core::case::{
-    Bar, Case, ContactModel, Damping, Excitation, FlexuralCount, FlowConditions, ForceHistory, ForcingSource, Friction,
+    Bar, Case, ContactModel, EdgeContact, Damping, Excitation, FlexuralCount, FlowConditions, ForceHistory, ForcingSource, Friction,
     ModeSelection, SolverSettings, Spectrum, Support, SupportGeometry,
 };
 use fretsim_core::tube::{Dof, NodeConstraint, Section, Tube};
@@ -809,6 +809,7 @@ impl Ctx<'_> {
                 let why = "only for model = \"finite_width\"";
                 unused(width_f, &s.width_m, why)?;
                 unused(gap_f, &s.gap_stiffness_n_per_m2, why)?;
+                unused(format!("{p}.edge_contact"), &s.edge_contact, why)?;
                 ContactModel::Point
             }
             _ => {
@@ -844,9 +845,24 @@ impl Ctx<'_> {
                     Range::Positive,
                 )?;
                 r.gap_stiffness_n_per_m2 = Some(g);
+                let edge_f = format!("{p}.edge_contact");
+                let edge_name = s.edge_contact.clone().unwrap_or_else(|| "distributed".to_string());
+                let edge_contact = match choice(&edge_f, &edge_name, &["distributed", "hwd05"])? {
+                    "hwd05" => EdgeContact::Hwd05,
+                    _ => {
+                        if s.contact_stiffness_n_per_m.is_some() {
+                            self.warnings.push(format!(
+                                "{p}.contact_stiffness_n_per_m ({name:?}) is not used: with edge_contact = \"distributed\" the finite-width support has the gap stiffness only"
+                            ));
+                        }
+                        EdgeContact::Distributed
+                    }
+                };
+                r.edge_contact = Some(edge_name);
                 ContactModel::FiniteWidth {
                     width_m: w,
                     gap_stiffness_n_per_m2: g,
+                    edge_contact,
                 }
             }
         };

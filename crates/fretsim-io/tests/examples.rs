@@ -5,7 +5,7 @@ mod common;
 
 use std::path::Path;
 
-use fretsim_core::case::{ContactModel, ForcingSource, Friction, Spectrum, SupportGeometry};
+use fretsim_core::case::{EdgeContact, ContactModel, ForcingSource, Friction, Spectrum, SupportGeometry};
 use fretsim_io::{load_case, parse_case, LoadedCase, ResolvedCase};
 
 fn example_files() -> Vec<std::path::PathBuf> {
@@ -79,7 +79,8 @@ fn hwd05_cantilever_matches_the_paper() {
         s.model,
         ContactModel::FiniteWidth {
             width_m: 0.015,
-            gap_stiffness_n_per_m2: 2e8
+            gap_stiffness_n_per_m2: 2e8,
+            edge_contact: EdgeContact::default(),
         }
     );
     assert_eq!(
@@ -241,7 +242,8 @@ fn alternatives_validate_and_round_trip() {
         c.supports[0].model,
         ContactModel::FiniteWidth {
             width_m: 0.02,
-            gap_stiffness_n_per_m2: 2e8
+            gap_stiffness_n_per_m2: 2e8,
+            edge_contact: EdgeContact::default(),
         }
     );
     assert_eq!(

@@ -32,17 +32,35 @@
 //! the interpolated penetration is positive (it need not contain the PCN). Both sides act at
 //! once and are summed.
 //!
-//! Friction per contact slot (one per bar and contact kind and side) uses the
-//! laws of [`crate::friction`]. Force-balance sticking forces of all stick
-//! candidates of one support are solved together from the step flexibility
+//! Edge law. With [`EdgeContact::Distributed`] (the default) there is no
+//! concentrated spring: the distributed gap stiffness acts over the
+//! penetrating part of the support extent whether or not the PCN touches,
+//! so the support force derives from one potential
+//! `U = K_g/2 int_support max(pen, 0)^2 dx` and is conservative;
+//! [`EdgeContact::Hwd05`] is the paper's literal switch between the edge
+//! spring and the segment stiffness, which is not.
+//!
+//! Contact type for the statistics (HWD05's rule, for either law): edge
+//! contact while the PCN touches no surface of the support, segment contact
+//! otherwise.
+//!
+//! Friction acts per contact surface (a bar, or the hole): one friction
+//! force per surface, distributed like the surface's normal load over all
+//! its parts (both sides of the PCN, edge and segment), with the sliding
+//! velocity of that load's centroid. This is the single sliding direction
+//! of HWD05's segment friction (Eqs. 23-28) over the whole contact, and it
+//! keeps the two sides of one bar from being two friction contacts that no
+//! mode can tell apart. It uses the laws of [`crate::friction`];
+//! force-balance forces of all contacts of one support are solved together
+//! as the step's Coulomb problem ([`coulomb`]) from the step flexibility
 //! `G` (contact DOF displacement per unit contact force within one Newmark
-//! step), so that the sliding velocity of every sticking contact vanishes at
-//! the end of the step.
+//! step).
 
+pub mod coulomb;
 pub mod edge;
 pub mod segment;
 
-use crate::case::{ContactModel, Friction, Support, SupportGeometry};
+use crate::case::{ContactModel, EdgeContact, Friction, Support, SupportGeometry};
 use crate::friction::{self, FrictionSlot, FrictionTrial};
 use crate::tube::{Dof, Tube, DOF_PER_NODE};
 use segment::{LoadWeights, LocalElement};
@@ -100,6 +118,13 @@ pub struct SlotOutput {
     pub energy_j: f64,
 }
 
+/// A snapshot of a support's friction memory and outputs.
+#[derive(Debug, Clone)]
+pub struct ContactMemory {
+    slots: Vec<FrictionSlot>,
+    outputs: Vec<SlotOutput>,
+}
+
 /// Sliding-velocity map of one contact: rows `t` and `a` over the
 /// support's contact DOFs.
 type KinematicRows = [[f64; MAX_SUPPORT_DOFS]; 2];
@@ -146,17 +171,23 @@ pub struct SupportContact {
     slots: Vec<FrictionSlot>,
     outputs: Vec<SlotOutput>,
     rows: Vec<KinematicRows>,
-    candidates: Vec<usize>,
+    candidates: Vec<Candidate>,
     scratch: Vec<f64>,
+    /// Coulomb problem of the force-balance contacts: A, b, r, x.
+    qp_a: Vec<f64>,
+    qp_b: Vec<f64>,
+    qp_r: Vec<f64>,
+    qp_x: Vec<f64>,
+    /// Largest block Gauss-Seidel sweep count of one Coulomb solve.
+    pub max_coulomb_sweeps: usize,
 }
 
-/// Number of slots per surface: point model 1; finite width 4
-/// (segment left, segment right, edge left, edge right).
-fn slots_per_surface(model: &ContactModel) -> usize {
-    match model {
-        ContactModel::Point => 1,
-        ContactModel::FiniteWidth { .. } => 4,
-    }
+/// A force-balance contact in the step's Coulomb problem.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    slot: usize,
+    capacity_n: f64,
+    static_capacity: bool,
 }
 
 fn n_surfaces(geometry: &SupportGeometry) -> usize {
@@ -216,7 +247,7 @@ impl SupportContact {
             }
         };
         let nd = nodes.len() * DOF_PER_NODE;
-        let n_slots = n_surfaces(&support.geometry) * slots_per_surface(&support.model);
+        let n_slots = n_surfaces(&support.geometry);
         SupportContact {
             name: support.name.clone(),
             node: a,
@@ -243,6 +274,11 @@ impl SupportContact {
             rows: vec![[[0.0; MAX_SUPPORT_DOFS]; 2]; n_slots],
             candidates: Vec::with_capacity(n_slots),
             scratch: vec![0.0; 4 * nd],
+            qp_a: vec![0.0; 4 * n_slots * n_slots],
+            qp_b: vec![0.0; 2 * n_slots],
+            qp_r: vec![0.0; n_slots],
+            qp_x: vec![0.0; 2 * n_slots],
+            max_coulomb_sweeps: 0,
         }
     }
 
@@ -272,6 +308,22 @@ impl SupportContact {
     /// Outputs of the last evaluation, one per slot.
     pub fn outputs(&self) -> &[SlotOutput] {
         &self.outputs
+    }
+
+    /// The friction memory and the outputs of the last evaluation, to be
+    /// put back with [`SupportContact::set_memory`] (trial evaluations of
+    /// the Newton fallback must not latch decisions).
+    pub fn memory(&self) -> ContactMemory {
+        ContactMemory {
+            slots: self.slots.clone(),
+            outputs: self.outputs.clone(),
+        }
+    }
+
+    /// Put back a memory taken by [`SupportContact::memory`].
+    pub fn set_memory(&mut self, m: &ContactMemory) {
+        self.slots.copy_from_slice(&m.slots);
+        self.outputs.copy_from_slice(&m.outputs);
     }
 
     /// Reset the friction memory (start of a run).
@@ -323,7 +375,9 @@ impl SupportContact {
                 }
             }
             ContactModel::FiniteWidth {
-                gap_stiffness_n_per_m2, ..
+                gap_stiffness_n_per_m2,
+                edge_contact,
+                ..
             } => {
                 // lateral DOFs of each side's element, once for all surfaces:
                 // [uy, uz, sy, sz] at its first and second node
@@ -342,11 +396,11 @@ impl SupportContact {
                     }
                 }
                 for s in 0..n_surf {
-                    self.width_normal(s, gap_stiffness_n_per_m2, pcn_free, &lat, u, v, f);
+                    self.width_normal(s, gap_stiffness_n_per_m2, edge_contact, pcn_free, &lat, u, v, f);
                 }
             }
         }
-        // friction: known forces first, then the joint stick solve
+        // friction: explicit forces first, then the joint Coulomb problem
         for k in 0..self.outputs.len() {
             if self.outputs[k].normal_n <= 0.0 {
                 continue;
@@ -365,72 +419,92 @@ impl SupportContact {
                     self.outputs[k].sticking = sticking;
                     add_rows(rows, force, &mut f[..nd]);
                 }
-                FrictionTrial::StickCandidate => self.candidates.push(k),
+                FrictionTrial::Implicit {
+                    capacity_n,
+                    static_capacity,
+                } => self.candidates.push(Candidate {
+                    slot: k,
+                    capacity_n,
+                    static_capacity,
+                }),
             }
         }
         if !self.candidates.is_empty() {
-            self.solve_stick(v, f_prev, two_over_dt, f);
+            self.solve_coulomb(v, f_prev, two_over_dt, f);
         }
     }
 
-    /// Force-balance sticking forces: all candidates of this support at once.
-    fn solve_stick(&mut self, v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
+    /// Force-balance friction: the Coulomb problem of all candidates of this
+    /// support at once ([`coulomb`]).
+    fn solve_coulomb(&mut self, v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
         let nd = self.n_dofs();
-        let nc = self.candidates.len();
-        // velocity the contact DOFs would have with the forces known so far:
-        // v + (2/dt) G (f - f_prev)
+        let m = self.candidates.len();
+        let nn = 2 * m;
+        // velocity the contact DOFs would have with the forces known so far
+        // (normal forces, explicit friction): v + (2/dt) G (f - f_prev)
         let (vel, rest) = self.scratch.split_at_mut(nd);
-        let df = &mut rest[..nd];
+        let (df, rest) = rest.split_at_mut(nd);
+        let gp = &mut rest[..nd];
         for i in 0..nd {
             df[i] = f[i] - f_prev[i];
         }
         for i in 0..nd {
             vel[i] = v[i] + two_over_dt * dot(&self.flex[i * nd..(i + 1) * nd], df);
         }
-        let m = 2 * nc;
-        let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
-        let mut b = nalgebra::DVector::<f64>::zeros(m);
-        let mut gp = vec![0.0; nd];
-        for (cb, &kb) in self.candidates.iter().enumerate() {
+        let a = &mut self.qp_a[..nn * nn];
+        for (cb, kb) in self.candidates.iter().enumerate() {
             for s in 0..2 {
-                let rb = &self.rows[kb][s];
+                let rb = &self.rows[kb.slot][s];
                 for (i, g) in gp.iter_mut().enumerate() {
                     *g = dot(&self.flex[i * nd..(i + 1) * nd], &rb[..nd]);
                 }
-                for (ca, &ka) in self.candidates.iter().enumerate() {
+                for (ca, ka) in self.candidates.iter().enumerate() {
                     for r in 0..2 {
-                        a[(2 * ca + r, 2 * cb + s)] = two_over_dt * dot(&self.rows[ka][r][..nd], &gp);
+                        a[(2 * ca + r) * nn + 2 * cb + s] = two_over_dt * dot(&self.rows[ka.slot][r][..nd], gp);
                     }
                 }
             }
         }
-        for (ca, &ka) in self.candidates.iter().enumerate() {
+        for (c, k) in self.candidates.iter().enumerate() {
             for r in 0..2 {
-                b[2 * ca + r] = -dot(&self.rows[ka][r][..nd], vel);
+                self.qp_b[2 * c + r] = dot(&self.rows[k.slot][r][..nd], vel);
             }
+            self.qp_r[c] = k.capacity_n;
+            // warm start: the force of the previous iteration
+            let f0 = self.outputs[k.slot].friction_n;
+            self.qp_x[2 * c] = f0[0];
+            self.qp_x[2 * c + 1] = f0[1];
         }
-        // components whose velocity no retained mode can change carry no
-        // sticking force
-        let dmax = (0..m).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
-        let active: Vec<usize> = (0..m)
-            .filter(|&i| a[(i, i)].abs() > 1e-12 * dmax && dmax > 0.0)
-            .collect();
-        let mut lambda = vec![0.0; m];
-        if !active.is_empty() {
-            let ar = nalgebra::DMatrix::from_fn(active.len(), active.len(), |i, j| a[(active[i], active[j])]);
-            let br = nalgebra::DVector::from_fn(active.len(), |i, _| b[active[i]]);
-            if let Some(x) = ar.lu().solve(&br) {
-                for (i, &ai) in active.iter().enumerate() {
-                    lambda[ai] = x[i];
+        let mu_d = match self.friction {
+            Friction::ForceBalance { mu_dynamic, .. } => mu_dynamic,
+            _ => 0.0,
+        };
+        loop {
+            let sweeps = coulomb::solve(a, &self.qp_b[..nn], &self.qp_r[..m], &mut self.qp_x[..nn]);
+            self.max_coulomb_sweeps = self.max_coulomb_sweeps.max(sweeps);
+            // statically tested contacts that reached mu_s Fn break away and
+            // slide with mu_d Fn; solve again with the new capacities
+            let mut again = false;
+            for (c, k) in self.candidates.iter_mut().enumerate() {
+                let x = [self.qp_x[2 * c], self.qp_x[2 * c + 1]];
+                if k.static_capacity && norm2(x) >= k.capacity_n * (1.0 - 1e-9) {
+                    friction::break_away(&mut self.slots[k.slot]);
+                    k.static_capacity = false;
+                    k.capacity_n = mu_d * self.outputs[k.slot].normal_n;
+                    self.qp_r[c] = k.capacity_n;
+                    again = true;
                 }
             }
+            if !again {
+                break;
+            }
         }
-        for (c, &k) in self.candidates.iter().enumerate() {
-            let fn_n = self.outputs[k].normal_n;
-            let (force, sticking) = friction::resolve_stick(&self.friction, fn_n, [lambda[2 * c], lambda[2 * c + 1]]);
-            self.outputs[k].friction_n = force;
-            self.outputs[k].sticking = sticking;
-            add_rows(&self.rows[k], force, &mut f[..nd]);
+        for (c, k) in self.candidates.iter().enumerate() {
+            let force = [self.qp_x[2 * c], self.qp_x[2 * c + 1]];
+            let out = &mut self.outputs[k.slot];
+            out.friction_n = force;
+            out.sticking = norm2(force) < k.capacity_n * (1.0 - 1e-9);
+            add_rows(&self.rows[k.slot], force, &mut f[..nd]);
         }
     }
 
@@ -482,12 +556,12 @@ impl SupportContact {
         let fn_n = (k * delta * (1.0 + 1.5 * self.alpha * rate)).max(0.0);
         f[o + Dof::Uy as usize] -= fn_n * n[0];
         f[o + Dof::Uz as usize] -= fn_n * n[1];
-        self.outputs[s] = SlotOutput {
-            kind: ContactType::Point,
-            normal_n: fn_n,
-            energy_j: 0.5 * k * delta * delta,
-            ..SlotOutput::default()
-        };
+        let out = &mut self.outputs[s];
+        out.kind = ContactType::Point;
+        out.normal_n = fn_n;
+        out.energy_j = 0.5 * k * delta * delta;
+        out.length_m = 0.0;
+        out.sticking = false;
         let w = LoadWeights {
             bending: [1.0, 0.0, 0.0, 0.0],
             slope: [0.0, 1.0, 0.0, 0.0],
@@ -505,17 +579,23 @@ impl SupportContact {
 
     /// Finite-width model normal forces on surface `s`, both sides; `lat`
     /// holds each side's lateral DOFs (see [`SupportContact::evaluate`]).
+    /// The surface's slot gets the summed normal force, energy and contact
+    /// length, and the sliding-velocity rows of the load centroid.
     #[allow(clippy::too_many_arguments)]
     fn width_normal(
         &mut self,
         s: usize,
         kg: f64,
+        law: EdgeContact,
         pcn_free: bool,
         lat: &[[f64; 8]; 2],
         u: &[f64],
         v: &[f64],
         f: &mut [f64],
     ) {
+        let nd = self.nodes.len() * DOF_PER_NODE;
+        let mut touched = false;
+        let (mut force, mut energy, mut length) = (0.0, 0.0, 0.0);
         for si in 0..self.sides.len() {
             let side = self.sides[si];
             let o0 = side.node0 * DOF_PER_NODE;
@@ -554,40 +634,58 @@ impl SupportContact {
                 continue;
             }
             let el = local_element(side.le, u, v, o0, n);
-            let nd = self.nodes.len() * DOF_PER_NODE;
-            // slots are laid out
-            // [segment left, segment right, edge left, edge right]
-            let lr = if side.outward < 0.0 { 0 } else { 1 };
-            let base = s * 4;
-            let edge = if pcn_free {
+            // HWD05's edge spring while the PCN touches nothing (its law
+            // only); the distributed stiffness otherwise
+            let edge = if law == EdgeContact::Hwd05 && pcn_free {
                 edge::edge_load(&el, c, self.stiffness, self.alpha, side.xi_edge, side.outward)
             } else {
                 None
             };
-            if let Some(e) = edge {
-                let k = base + 2 + lr;
-                add_local(&e.nodal, o0, n, f);
-                self.outputs[k] = SlotOutput {
-                    kind: ContactType::Edge,
-                    normal_n: e.force_n,
-                    energy_j: e.energy_j,
-                    ..SlotOutput::default()
-                };
-                kinematic_rows(&e.weights, o0, n, self.radius, nd, &mut self.rows[k]);
+            let (nodal, fk, weights) = if let Some(e) = edge {
+                energy += e.energy_j;
+                (e.nodal, e.force_n, e.weights)
             } else if let Some(sg) = segment::segment_load(&el, c, kg, self.alpha, side.xi_lo, side.xi_hi) {
-                let k = base + lr;
-                add_local(&sg.nodal, o0, n, f);
-                self.outputs[k] = SlotOutput {
-                    kind: ContactType::Segment,
-                    normal_n: sg.force_n,
-                    energy_j: sg.energy_j,
-                    length_m: sg.length_m,
-                    ..SlotOutput::default()
-                };
-                kinematic_rows(&sg.weights, o0, n, self.radius, nd, &mut self.rows[k]);
+                energy += sg.energy_j;
+                length += sg.length_m;
+                (sg.nodal, sg.force_n, sg.weights)
+            } else {
+                continue;
+            };
+            if !touched {
+                for r in self.rows[s].iter_mut() {
+                    r[..nd].iter_mut().for_each(|x| *x = 0.0);
+                }
+                touched = true;
+            }
+            add_local(&nodal, o0, n, f);
+            force += fk;
+            add_kinematic_rows(&weights, o0, n, self.radius, fk, &mut self.rows[s]);
+        }
+        if !touched {
+            return;
+        }
+        if force > 0.0 {
+            let inv = 1.0 / force;
+            for r in self.rows[s].iter_mut() {
+                r[..nd].iter_mut().for_each(|x| *x *= inv);
             }
         }
+        let out = &mut self.outputs[s];
+        out.kind = if pcn_free {
+            ContactType::Edge
+        } else {
+            ContactType::Segment
+        };
+        out.normal_n = force;
+        out.energy_j = energy;
+        out.length_m = length;
+        out.sticking = false;
     }
+}
+
+#[inline]
+fn norm2(x: [f64; 2]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1]).sqrt()
 }
 
 #[inline]
@@ -643,19 +741,24 @@ fn add_local(nodal: &[f64; 12], o0: usize, n: [f64; 2], f: &mut [f64]) {
 /// (see the module docs for the surface-offset terms), written over the
 /// support's `nd` DOFs of `rows`.
 fn kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64, nd: usize, rows: &mut KinematicRows) {
-    let t = [-n[1], n[0]];
     for r in rows.iter_mut() {
         r[..nd].iter_mut().for_each(|x| *x = 0.0);
     }
+    add_kinematic_rows(w, o0, n, radius, 1.0, rows);
+}
+
+/// Add `scale` times the sliding-velocity rows of [`kinematic_rows`].
+fn add_kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64, scale: f64, rows: &mut KinematicRows) {
+    let t = [-n[1], n[0]];
     for k in 0..2 {
         let o = o0 + k * DOF_PER_NODE;
         if o + DOF_PER_NODE > MAX_SUPPORT_DOFS {
             // point model: a single node, the second node's weights are 0
             break;
         }
-        let (bd, bs) = (w.bending[2 * k], w.bending[2 * k + 1]);
-        let (sd, ss) = (w.slope[2 * k], w.slope[2 * k + 1]);
-        let lin = w.linear[k];
+        let (bd, bs) = (scale * w.bending[2 * k], scale * w.bending[2 * k + 1]);
+        let (sd, ss) = (scale * w.slope[2 * k], scale * w.slope[2 * k + 1]);
+        let lin = scale * w.linear[k];
         // tangential
         rows[0][o + Dof::Uy as usize] += bd * t[0];
         rows[0][o + Dof::Uz as usize] += bd * t[1];

@@ -1,0 +1,465 @@
+//! The Coulomb friction problem of one Newmark step, for the force-balance
+//! model (HWD05 Eqs. 14-15, Tan & Rogers 1996), solved as a convex
+//! quadratic programme.
+//!
+//! Within a step the sliding velocity of the contact points at the step's
+//! end is affine in their friction forces `x` (2 components per contact,
+//! `[f_t, f_a]`, N):
+//!
+//! `v = b + A x`, `A = (2/dt) P G P^T`,
+//!
+//! with `G` the step flexibility of the contact DOFs (m/N), `P` the
+//! contacts' sliding-velocity rows and `b` (m/s) the velocity the contact
+//! points would have with every other force of the step. `A` is symmetric
+//! positive semi-definite. Coulomb's law with maximal dissipation asks, for
+//! every contact `i`, either `v_i = 0` with `|x_i| <= r_i` (stick) or
+//! `x_i = -r_i v_i / |v_i|` (slip), `r_i` the friction capacity `mu Fn_i`.
+//! These are exactly the optimality conditions of
+//!
+//! `minimise 1/2 x^T A x + b^T x  subject to |x_i| <= r_i`,
+//!
+//! since the gradient of the objective is `v`: at the optimum `-v_i` lies in
+//! the normal cone of the disc at `x_i`. The programme is convex, so it has
+//! a solution, and `v` is unique. Every contact then dissipates:
+//! `-x_i . v_i = r_i |v_i| >= 0`. The force balance of Eq. (14) is the
+//! interior case (`v_i = 0`), and a contact whose balancing force exceeds
+//! the capacity slides at the capacity against its own end-of-step sliding
+//! velocity, whatever the other contacts do. Near-duplicate contact rows
+//! (two contacts the modes cannot tell apart) make `A` singular, which the
+//! programme tolerates: the forces may then be shared arbitrarily between
+//! them but the velocities and the dissipation are unique.
+//!
+//! Method: block Gauss-Seidel over the contacts; each 2 x 2 block is the
+//! trust-region problem `min 1/2 x^T H x + g^T x, |x| <= r`, solved exactly
+//! through the eigen decomposition of `H` and Newton's method on the
+//! secular equation. The sweeps are warm-started from the previous
+//! iteration's forces.
+
+/// Largest relative change of the forces between two sweeps at which the
+/// block Gauss-Seidel iteration stops.
+const SWEEP_TOLERANCE: f64 = 1e-11;
+/// Sweep cap (reached only for nearly singular couplings; the result is
+/// still feasible and dissipative, only less exact).
+const MAX_SWEEPS: usize = 2000;
+/// Over-relaxation factor of the sweeps (1: plain block Gauss-Seidel).
+const RELAXATION: f64 = 1.3;
+/// Sweeps between two active-set Newton attempts.
+const SWEEPS_PER_ROUND: usize = 4;
+
+/// Solve `min 1/2 x^T H x + g^T x, |x| <= r` for a symmetric positive
+/// semi-definite 2 x 2 `H = [[h00, h01], [h01, h11]]`.
+pub fn disc_block(h: [f64; 3], g: [f64; 2], r: f64) -> [f64; 2] {
+    let mut mu = f64::NAN;
+    disc_block_from(h, g, r, &mut mu)
+}
+
+/// [`disc_block`] with the secular equation's multiplier `mu` of a previous
+/// solve as the starting guess (NaN: none); `mu` is updated (NaN when the
+/// solution is interior).
+pub fn disc_block_from(h: [f64; 3], g: [f64; 2], r: f64, mu_guess: &mut f64) -> [f64; 2] {
+    let guess = *mu_guess;
+    *mu_guess = f64::NAN;
+    if r <= 0.0 {
+        return [0.0, 0.0];
+    }
+    let (h00, h01, h11) = (h[0], h[1], h[2]);
+    // eigen decomposition: H = Q diag(l1, l2) Q^T, l1 >= l2
+    let tr = 0.5 * (h00 + h11);
+    let dd = 0.5 * (h00 - h11);
+    let disc = (dd * dd + h01 * h01).sqrt();
+    let l1 = (tr + disc).max(0.0);
+    let l2 = (tr - disc).max(0.0);
+    // eigenvector of l1
+    let (c, s) = if disc == 0.0 {
+        (1.0, 0.0)
+    } else if dd >= 0.0 {
+        let (x, y) = (dd + disc, h01);
+        let n = (x * x + y * y).sqrt();
+        (x / n, y / n)
+    } else {
+        let (x, y) = (h01, disc - dd);
+        let n = (x * x + y * y).sqrt();
+        (x / n, y / n)
+    };
+    // g in the eigen basis
+    let g1 = c * g[0] + s * g[1];
+    let g2 = -s * g[0] + c * g[1];
+    let scale = l1.max(f64::MIN_POSITIVE);
+    let tiny = 1e-14 * scale;
+    let back = |y1: f64, y2: f64| [c * y1 - s * y2, s * y1 + c * y2];
+    // unconstrained minimiser, when it exists and fits
+    if l2 > tiny {
+        let (y1, y2) = (-g1 / l1, -g2 / l2);
+        if y1 * y1 + y2 * y2 <= r * r {
+            return back(y1, y2);
+        }
+    } else if g2.abs() <= 1e-14 * g1.abs().max(f64::MIN_POSITIVE) || g2 == 0.0 {
+        // singular direction with no load along it: a 1D problem
+        let y1 = if l1 > tiny { (-g1 / l1).clamp(-r, r) } else { -r * g1.signum() };
+        return back(y1, 0.0);
+    }
+    // boundary: y(mu) = -g / (l + mu), |y(mu)| = r, mu > 0
+    let gn = (g1 * g1 + g2 * g2).sqrt();
+    // bracket: |y(mu_hi)| <= gn / mu_hi = r
+    let mut lo = 0.0f64;
+    let mut hi = gn / r;
+    // Newton on phi(mu) = 1/|y| - 1/r (concave, increasing), from the
+    // upper end of the bracket, safeguarded by bisection
+    let mut mu = if guess > lo && guess < hi { guess } else { hi };
+    for _ in 0..100 {
+        let a1 = l1 + mu;
+        let a2 = l2 + mu;
+        if a1 <= 0.0 || a2 <= 0.0 {
+            mu = 0.5 * (lo + hi);
+            continue;
+        }
+        let y1 = g1 / a1;
+        let y2 = g2 / a2;
+        let n = (y1 * y1 + y2 * y2).sqrt();
+        let phi = 1.0 / n - 1.0 / r;
+        if phi.abs() * r <= 1e-15 {
+            break;
+        }
+        if phi > 0.0 {
+            hi = mu;
+        } else {
+            lo = mu;
+        }
+        // d|y|/dmu = -(y1^2/a1 + y2^2/a2) / n ; dphi/dmu = -(d|y|/dmu)/n^2
+        let dn = -(y1 * y1 / a1 + y2 * y2 / a2) / n;
+        let dphi = -dn / (n * n);
+        let mut next = mu - phi / dphi;
+        if !(next > lo && next < hi) || !next.is_finite() {
+            next = 0.5 * (lo + hi);
+        }
+        if hi - lo <= 1e-14 * hi {
+            mu = next;
+            break;
+        }
+        mu = next;
+    }
+    *mu_guess = mu;
+    let y1 = -g1 / (l1 + mu);
+    let y2 = -g2 / (l2 + mu);
+    // land exactly on the circle
+    let n = (y1 * y1 + y2 * y2).sqrt();
+    let k = if n > 0.0 { r / n } else { 0.0 };
+    back(y1 * k, y2 * k)
+}
+
+/// Solve the step's Coulomb programme (see the module docs) for `m`
+/// contacts: `a` is `A` (2m x 2m, row major), `b` the free velocities (2m),
+/// `r` the capacities (m). `x` holds the starting forces on entry (any;
+/// they are clipped to the discs) and the solution on return. Returns the
+/// number of block Gauss-Seidel sweeps (0 when the active-set Newton step
+/// from the starting forces solved it).
+///
+/// First an active-set Newton solve: the contacts at their capacity in `x`
+/// slide, the others stick, and the optimality conditions of that guess
+/// (`v_i = 0` for sticking contacts; `v_i + l_i x_i = 0`, `|x_i| = r_i`,
+/// `l_i >= 0` for sliding ones) are solved by Newton's method. When the
+/// guess is right (it usually is, from the previous iteration's forces)
+/// this is exact in two or three iterations. Otherwise, or when `A` is
+/// singular, the sweeps solve it from there.
+pub fn solve(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> usize {
+    clip_to_discs(r, x);
+    let mut total = 0;
+    let mut trial = x.to_vec();
+    while total < MAX_SWEEPS {
+        trial.copy_from_slice(x);
+        if active_set_newton(a, b, r, &mut trial) {
+            x.copy_from_slice(&trial);
+            return total;
+        }
+        // a few sweeps bring the sticking and sliding sets closer to the
+        // solution's, then Newton again
+        let (n, done) = sweeps(a, b, r, x, SWEEPS_PER_ROUND);
+        total += n;
+        if done {
+            break;
+        }
+    }
+    total
+}
+
+fn clip_to_discs(r: &[f64], x: &mut [f64]) {
+    for i in 0..r.len() {
+        let (fx, fy) = (x[2 * i], x[2 * i + 1]);
+        let s = (fx * fx + fy * fy).sqrt();
+        if !(s.is_finite()) {
+            x[2 * i] = 0.0;
+            x[2 * i + 1] = 0.0;
+        } else if s > r[i] {
+            let k = r[i] / s;
+            x[2 * i] *= k;
+            x[2 * i + 1] *= k;
+        }
+    }
+}
+
+/// The active-set Newton solve of [`solve`]; true when it found a point
+/// that satisfies all optimality conditions (to round-off). The sets are
+/// updated as in a primal-dual active-set method: a sticking contact whose
+/// force leaves its disc slides, a sliding one whose multiplier turns
+/// negative sticks.
+fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
+    let m = r.len();
+    let n = 2 * m;
+    let vscale = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+    if vscale == 0.0 {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        return true;
+    }
+    let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
+    let mut sliding = vec![false; m];
+    let mut lam = vec![0.0; m];
+    for i in 0..m {
+        let (p, q) = (2 * i, 2 * i + 1);
+        if r[i] <= 0.0 {
+            x[p] = 0.0;
+            x[q] = 0.0;
+            continue;
+        }
+        sliding[i] = (x[p] * x[p] + x[q] * x[q]).sqrt() >= r[i] * (1.0 - 1e-9);
+    }
+    for _round in 0..2 * m + 2 {
+        for i in 0..m {
+            if sliding[i] {
+                let (p, q) = (2 * i, 2 * i + 1);
+                let v = [vel(x, p), vel(x, q)];
+                lam[i] = (-(v[0] * x[p] + v[1] * x[q]) / (r[i] * r[i])).max(0.0);
+            }
+        }
+        if !newton_on_sets(a, b, r, x, &sliding, &mut lam, vscale) {
+            return false;
+        }
+        let mut changed = false;
+        for i in 0..m {
+            if r[i] <= 0.0 {
+                continue;
+            }
+            let (p, q) = (2 * i, 2 * i + 1);
+            let s = (x[p] * x[p] + x[q] * x[q]).sqrt();
+            if sliding[i] && lam[i] < 0.0 {
+                sliding[i] = false;
+                changed = true;
+            } else if !sliding[i] && s > r[i] * (1.0 + 1e-12) {
+                sliding[i] = true;
+                x[p] *= r[i] / s;
+                x[q] *= r[i] / s;
+                changed = true;
+            }
+        }
+        if !changed {
+            return true;
+        }
+    }
+    false
+}
+
+/// Newton's method on the optimality conditions of given sticking and
+/// sliding sets; true when converged to round-off.
+fn newton_on_sets(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64], sliding: &[bool], lam: &mut [f64], vscale: f64) -> bool {
+    let m = r.len();
+    let n = 2 * m;
+    let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
+    let slide_idx: Vec<usize> = (0..m).filter(|&i| sliding[i]).collect();
+    let ns = slide_idx.len();
+    let dim = n + ns;
+    let mut jac = nalgebra::DMatrix::<f64>::zeros(dim, dim);
+    let mut res = nalgebra::DVector::<f64>::zeros(dim);
+    for _ in 0..10 {
+        jac.fill(0.0);
+        let mut worst = 0.0f64;
+        let mut worst_norm = 0.0f64;
+        for i in 0..m {
+            for c in 0..2 {
+                let row = 2 * i + c;
+                if r[i] <= 0.0 {
+                    // no capacity: x_i = 0
+                    jac[(row, row)] = 1.0;
+                    res[row] = x[row];
+                    continue;
+                }
+                let v = vel(x, row);
+                for j in 0..n {
+                    jac[(row, j)] = a[row * n + j];
+                }
+                if sliding[i] {
+                    let k = slide_idx.iter().position(|&s| s == i).expect("sliding contact");
+                    jac[(row, row)] += lam[i];
+                    jac[(row, n + k)] = x[row];
+                    res[row] = v + lam[i] * x[row];
+                } else {
+                    res[row] = v;
+                }
+                worst = worst.max(res[row].abs());
+            }
+        }
+        for (k, &i) in slide_idx.iter().enumerate() {
+            let (p, q) = (2 * i, 2 * i + 1);
+            jac[(n + k, p)] = x[p];
+            jac[(n + k, q)] = x[q];
+            res[n + k] = 0.5 * (x[p] * x[p] + x[q] * x[q] - r[i] * r[i]);
+            worst_norm = worst_norm.max(res[n + k].abs() / (r[i] * r[i]));
+        }
+        if worst <= 1e-12 * vscale && worst_norm <= 1e-12 {
+            return true;
+        }
+        let Some(step) = jac.clone().lu().solve(&res) else {
+            return false;
+        };
+        if !step.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        for j in 0..n {
+            x[j] -= step[j];
+        }
+        for (k, &i) in slide_idx.iter().enumerate() {
+            lam[i] -= step[n + k];
+        }
+    }
+    false
+}
+
+/// Projected block Gauss-Seidel sweeps of [`solve`], at most `max`;
+/// returns the sweeps done and whether they converged.
+fn sweeps(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64], max: usize) -> (usize, bool) {
+    let m = r.len();
+    let n = 2 * m;
+    let mut mus = [f64::NAN; 16];
+    let rmax = r.iter().fold(0.0f64, |acc, &v| acc.max(v));
+    let mut sweeps = 0;
+    while sweeps < max {
+        sweeps += 1;
+        let mut change = 0.0f64;
+        for i in 0..m {
+            let (p, q) = (2 * i, 2 * i + 1);
+            let mut g = [b[p], b[q]];
+            for j in 0..n {
+                if j == p || j == q {
+                    continue;
+                }
+                g[0] += a[p * n + j] * x[j];
+                g[1] += a[q * n + j] * x[j];
+            }
+            let h = [a[p * n + p], 0.5 * (a[p * n + q] + a[q * n + p]), a[q * n + q]];
+            let mut mu = if i < mus.len() { mus[i] } else { f64::NAN };
+            let y = disc_block_from(h, g, r[i], &mut mu);
+            if i < mus.len() {
+                mus[i] = mu;
+            }
+            // over-relaxed towards the block solution, then back into the
+            // disc (projected successive over-relaxation)
+            // (a single contact is solved exactly by its block)
+            let w = if m == 1 { 1.0 } else { RELAXATION };
+            let mut z = [x[p] + w * (y[0] - x[p]), x[q] + w * (y[1] - x[q])];
+            let zn = (z[0] * z[0] + z[1] * z[1]).sqrt();
+            if zn > r[i] {
+                z = [z[0] * r[i] / zn, z[1] * r[i] / zn];
+            }
+            change = change.max((z[0] - x[p]).abs()).max((z[1] - x[q]).abs());
+            x[p] = z[0];
+            x[q] = z[1];
+        }
+        if m == 1 || change <= SWEEP_TOLERANCE * rmax {
+            return (sweeps, true);
+        }
+    }
+    (sweeps, false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force: the minimum of the objective over a fine polar grid of
+    /// the disc (for one block).
+    fn brute(h: [f64; 3], g: [f64; 2], r: f64) -> f64 {
+        let f = |x: [f64; 2]| 0.5 * (h[0] * x[0] * x[0] + 2.0 * h[1] * x[0] * x[1] + h[2] * x[1] * x[1]) + g[0] * x[0] + g[1] * x[1];
+        let mut best = f64::INFINITY;
+        for i in 0..=400 {
+            let rho = r * i as f64 / 400.0;
+            for k in 0..720 {
+                let t = k as f64 * std::f64::consts::PI / 360.0;
+                best = best.min(f([rho * t.cos(), rho * t.sin()]));
+            }
+        }
+        best
+    }
+
+    fn objective(h: [f64; 3], g: [f64; 2], x: [f64; 2]) -> f64 {
+        0.5 * (h[0] * x[0] * x[0] + 2.0 * h[1] * x[0] * x[1] + h[2] * x[1] * x[1]) + g[0] * x[0] + g[1] * x[1]
+    }
+
+    #[test]
+    fn disc_block_matches_brute_force_and_the_optimality_conditions() {
+        // anisotropic, singular and isotropic blocks at the scale of a
+        // contact point: A ~ (2/dt) G ~ 1e-3 m/s per N, v ~ 1e-3 m/s
+        let cases = [
+            ([2e-3, 4e-4, 1e-4], [1e-3, -2e-4], 0.03),
+            ([2e-3, 4e-4, 1e-4], [1e-5, -2e-6], 0.03),
+            ([1e-3, 0.0, 0.0], [-5e-4, 3e-4], 0.02),
+            ([1e-3, 1e-3, 1e-3], [2e-4, -2e-4], 0.05),
+            ([4e-3, 0.0, 4e-3], [1e-2, 1e-2], 0.01),
+            ([0.0, 0.0, 0.0], [1e-3, 1e-3], 0.01),
+        ];
+        for (h, g, r) in cases {
+            let x = disc_block(h, g, r);
+            let n = (x[0] * x[0] + x[1] * x[1]).sqrt();
+            assert!(n <= r * (1.0 + 1e-12), "{h:?} {g:?}: |x| = {n} > r = {r}");
+            let fx = objective(h, g, x);
+            let fb = brute(h, g, r);
+            assert!(fx <= fb + 1e-9 * fb.abs().max(1e-12), "{h:?} {g:?}: {fx} vs brute {fb}");
+            // the end velocity v = g + H x: zero inside, opposed to x on the circle
+            let v = [g[0] + h[0] * x[0] + h[1] * x[1], g[1] + h[1] * x[0] + h[2] * x[1]];
+            let vn = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            if n < r * (1.0 - 1e-9) {
+                assert!(vn <= 1e-12 * (g[0].abs() + g[1].abs()), "stick must stop the contact: {v:?}");
+            } else {
+                let cosang = -(x[0] * v[0] + x[1] * v[1]) / (n * vn.max(f64::MIN_POSITIVE));
+                assert!(vn == 0.0 || cosang > 1.0 - 1e-9, "{h:?} {g:?}: slip force must oppose the velocity: cos = {cosang}, x {x:?} v {v:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn coupled_contacts_dissipate_and_the_velocities_are_unique() {
+        // two nearly identical contact rows (a singular coupling) and a
+        // third one; the solution must dissipate at every contact and the
+        // end velocities must not depend on the starting forces
+        let rows: [[f64; 3]; 6] = [
+            [1.0, 0.2, 0.0],
+            [0.0, 1.0, 0.3],
+            [1.0, 0.2 + 1e-9, 0.0],
+            [0.0, 1.0, 0.3],
+            [0.3, -1.0, 0.5],
+            [0.2, 0.1, 1.0],
+        ];
+        let n = 6;
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] = 1e-3 * (0..3).map(|k| rows[i][k] * rows[j][k]).sum::<f64>();
+            }
+        }
+        let b = [2e-4, -1e-4, 2e-4, -1e-4, 5e-5, 1e-4];
+        let r = [0.05, 0.03, 0.2];
+        let velocities = |x0: [f64; 6]| {
+            let mut x = x0;
+            solve(&a, &b, &r, &mut x);
+            let v: Vec<f64> = (0..n).map(|i| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>()).collect();
+            for c in 0..3 {
+                let p = -(x[2 * c] * v[2 * c] + x[2 * c + 1] * v[2 * c + 1]);
+                assert!(p >= -1e-15, "contact {c} puts energy in: {p}");
+                assert!((x[2 * c].powi(2) + x[2 * c + 1].powi(2)).sqrt() <= r[c] * (1.0 + 1e-12));
+            }
+            v
+        };
+        let v1 = velocities([0.0; 6]);
+        let v2 = velocities([0.05, 0.0, -0.03, 0.0, 0.1, 0.1]);
+        for i in 0..n {
+            assert!((v1[i] - v2[i]).abs() <= 1e-9 * 2e-4, "v[{i}]: {} vs {}", v1[i], v2[i]);
+        }
+    }
+}

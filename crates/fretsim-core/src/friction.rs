@@ -48,9 +48,6 @@ pub struct FrictionSlot {
     /// the step keeps the iteration from toggling between stick and slip;
     /// cleared at commit.
     pub latched: bool,
-    /// SDFM: direction of the adherence force at break-away, the direction
-    /// of the sliding friction force for the rest of that step.
-    pub breakaway_dir: [f64; 2],
 }
 
 /// What a friction law says for a trial state.
@@ -118,45 +115,27 @@ pub fn trial(law: &Friction, slot: &FrictionSlot, fn_n: f64, v: [f64; 2], pos: [
             stiffness_n_per_m,
             damping_n_s_per_m,
         } => {
-            if slot.sticking && slot.in_contact {
-                if slot.latched {
-                    // broke away earlier in this step
-                    let d = slot.breakaway_dir;
-                    return FrictionTrial::Force {
-                        force: [mu_dynamic * fn_n * d[0], mu_dynamic * fn_n * d[1]],
-                        sticking: false,
-                    };
-                }
+            if slot.sticking && slot.in_contact && !slot.latched {
                 let f = [
                     -stiffness_n_per_m * (pos[0] - slot.anchor[0]) - damping_n_s_per_m * v[0],
                     -stiffness_n_per_m * (pos[1] - slot.anchor[1]) - damping_n_s_per_m * v[1],
                 ];
-                let fm = norm2(f);
-                if fm <= mu_static * fn_n {
+                if norm2(f) <= mu_static * fn_n {
                     return FrictionTrial::Force {
                         force: f,
                         sticking: true,
                     };
                 }
-                // break-away: slide along the adherence force's direction
-                FrictionTrial::Force {
-                    force: [mu_dynamic * fn_n * f[0] / fm, mu_dynamic * fn_n * f[1] / fm],
-                    sticking: false,
-                }
-            } else {
-                // sliding against the velocity; across a reversal within
-                // the step keep opposing the previous direction (the commit
-                // then starts adherence)
-                let pv = slot.prev_velocity;
-                let dir = if slot.in_contact && v[0] * pv[0] + v[1] * pv[1] <= 0.0 && norm2(pv) > TINY_VELOCITY {
-                    pv
-                } else {
-                    v
-                };
-                FrictionTrial::Force {
-                    force: opposing(dir, mu_dynamic * fn_n),
-                    sticking: false,
-                }
+            }
+            // sliding, or broken away: Coulomb friction at mu_d Fn against
+            // the end-of-step sliding velocity, solved implicitly (an
+            // explicit force against the trial velocity chatters when the
+            // sliding velocity is near zero); a contact that stops within
+            // the step enters adherence at the commit
+            let _ = (stiffness_n_per_m, damping_n_s_per_m);
+            FrictionTrial::Implicit {
+                capacity_n: mu_dynamic * fn_n,
+                static_capacity: false,
             }
         }
         Friction::ForceBalance {
@@ -166,8 +145,7 @@ pub fn trial(law: &Friction, slot: &FrictionSlot, fn_n: f64, v: [f64; 2], pos: [
         } => {
             // decided from the committed memory only, so that the decision
             // cannot toggle between the iterations of a step
-            let tested = !slot.latched
-                && (!slot.in_contact || slot.sticking || norm2(slot.prev_velocity) < v0_m_per_s);
+            let tested = !slot.latched && (!slot.in_contact || slot.sticking || norm2(slot.prev_velocity) < v0_m_per_s);
             let mu = if tested { mu_static } else { mu_dynamic };
             FrictionTrial::Implicit {
                 capacity_n: mu * fn_n,
@@ -198,23 +176,25 @@ pub fn commit(
         return;
     }
     match *law {
-        Friction::SpringDamper { .. } => {
+        Friction::SpringDamper {
+            stiffness_n_per_m: k, ..
+        } => {
+            let reversed = v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1] < 0.0;
             if !slot.in_contact {
                 // a new contact starts in adherence; it breaks away at once
                 // when the adherence force exceeds mu_s Fn
                 slot.sticking = true;
                 slot.anchor = pos;
-            } else if slot.sticking {
-                slot.sticking = sticking;
-            } else if v[0] * slot.prev_velocity[0] + v[1] * slot.prev_velocity[1] < 0.0 {
+            } else if slot.sticking && !slot.latched {
+                // adherence held
+            } else if sticking || reversed {
+                // the sliding contact stopped within the step (the Coulomb
+                // solve found it at rest) or its velocity reversed: adherence,
+                // the spring starting out with the friction force
                 slot.sticking = true;
-                let Friction::SpringDamper {
-                    stiffness_n_per_m: k, ..
-                } = *law
-                else {
-                    unreachable!()
-                };
                 slot.anchor = [pos[0] + force[0] / k, pos[1] + force[1] / k];
+            } else {
+                slot.sticking = false;
             }
         }
         Friction::ForceBalance { .. } => slot.sticking = sticking,
@@ -229,14 +209,8 @@ pub fn commit(
 /// step's iterations (see [`FrictionSlot::latched`]).
 pub fn latch(law: &Friction, slot: &mut FrictionSlot, outcome: &FrictionTrial) {
     match (law, outcome) {
-        (Friction::SpringDamper { .. }, FrictionTrial::Force { sticking: false, force })
-            if slot.sticking && slot.in_contact && !slot.latched =>
-        {
-            let m = norm2(*force);
-            if m > 0.0 {
-                slot.latched = true;
-                slot.breakaway_dir = [force[0] / m, force[1] / m];
-            }
+        (Friction::SpringDamper { .. }, FrictionTrial::Implicit { .. }) if slot.sticking && slot.in_contact => {
+            slot.latched = true;
         }
         _ => {}
     }

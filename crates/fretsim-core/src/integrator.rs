@@ -1059,7 +1059,10 @@ fn newton(
                 s.set_memory(m);
             }
         };
-        let fmax = p.active.iter().fold(0.0f64, |m, &a| m.max(f[a].abs()).max(phi[a].abs()));
+        let fmax = p
+            .active
+            .iter()
+            .fold(0.0f64, |m, &a| m.max(f[a].abs()).max(phi[a].abs()));
         for (j, &b) in p.active.iter().enumerate() {
             let h = 1e-7 * f[b].abs().max(1e-4 * fmax).max(1e-300);
             f_try.copy_from_slice(f);

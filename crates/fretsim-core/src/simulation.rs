@@ -16,7 +16,7 @@
 //! synthesised at the same time, and steps 3 and 4 run side by side; the
 //! numbers do not depend on the thread count.
 
-use crate::case::{EdgeContact, Case, ContactModel, Damping, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
+use crate::case::{Case, ContactModel, Damping, EdgeContact, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
 use crate::contact::{ContactType, SupportContact};
 use crate::excitation::{self, ExcitationError};
 use crate::integrator::{Integrator, IterationStats, LinearModal, ModalSystem, State};

@@ -4,7 +4,7 @@
 //! not of converged statistics.
 
 use fretsim_core::canonical;
-use fretsim_core::case::{EdgeContact, Bar, Case, ContactModel, ForcingSource, Friction, SupportGeometry};
+use fretsim_core::case::{Bar, Case, ContactModel, EdgeContact, ForcingSource, Friction, SupportGeometry};
 use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
 
 const KG: f64 = 2e8;

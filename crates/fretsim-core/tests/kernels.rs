@@ -4,7 +4,7 @@
 //! are compared bit for bit.
 
 use fretsim_core::canonical;
-use fretsim_core::case::{EdgeContact, Bar, ContactModel, Friction, SupportGeometry};
+use fretsim_core::case::{Bar, ContactModel, EdgeContact, Friction, SupportGeometry};
 use fretsim_core::integrator::set_portable_kernels;
 use fretsim_core::simulation::{self, NoObserver, RunOptions};
 

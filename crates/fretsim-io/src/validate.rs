@@ -22,8 +22,8 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use fretsim_core::case::{
-    Bar, Case, ContactModel, EdgeContact, Damping, Excitation, FlexuralCount, FlowConditions, ForceHistory, ForcingSource, Friction,
-    ModeSelection, SolverSettings, Spectrum, Support, SupportGeometry,
+    Bar, Case, ContactModel, Damping, EdgeContact, Excitation, FlexuralCount, FlowConditions, ForceHistory,
+    ForcingSource, Friction, ModeSelection, SolverSettings, Spectrum, Support, SupportGeometry,
 };
 use fretsim_core::tube::{Dof, NodeConstraint, Section, Tube};
 

@@ -5,7 +5,7 @@ mod common;
 
 use std::path::Path;
 
-use fretsim_core::case::{EdgeContact, ContactModel, ForcingSource, Friction, Spectrum, SupportGeometry};
+use fretsim_core::case::{ContactModel, EdgeContact, ForcingSource, Friction, Spectrum, SupportGeometry};
 use fretsim_io::{load_case, parse_case, LoadedCase, ResolvedCase};
 
 fn example_files() -> Vec<std::path::PathBuf> {

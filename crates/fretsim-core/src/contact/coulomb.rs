@@ -95,7 +95,11 @@ pub fn disc_block_from(h: [f64; 3], g: [f64; 2], r: f64, mu_guess: &mut f64) -> 
         }
     } else if g2.abs() <= 1e-14 * g1.abs().max(f64::MIN_POSITIVE) || g2 == 0.0 {
         // singular direction with no load along it: a 1D problem
-        let y1 = if l1 > tiny { (-g1 / l1).clamp(-r, r) } else { -r * g1.signum() };
+        let y1 = if l1 > tiny {
+            (-g1 / l1).clamp(-r, r)
+        } else {
+            -r * g1.signum()
+        };
         return back(y1, 0.0);
     }
     // boundary: y(mu) = -g / (l + mu), |y(mu)| = r, mu > 0
@@ -163,6 +167,9 @@ pub fn disc_block_from(h: [f64; 3], g: [f64; 2], r: f64, mu_guess: &mut f64) -> 
 /// singular, the sweeps solve it from there.
 pub fn solve(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> usize {
     clip_to_discs(r, x);
+    if all_sliding(a, b, r, x) {
+        return 0;
+    }
     let mut total = 0;
     let mut trial = x.to_vec();
     while total < MAX_SWEEPS {
@@ -180,6 +187,50 @@ pub fn solve(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> usize {
         }
     }
     total
+}
+
+/// Every contact surely slides when its free velocity exceeds what all the
+/// friction capacities can change it by, `|b_i| > 4 sum_j |A_ij| r_j`; the
+/// solution is then the fixed point of `x_i = -r_i v_i / |v_i|`, a
+/// contraction (factor below 1/3), found in a few cheap iterations. False
+/// (and `x` untouched) when the condition fails.
+fn all_sliding(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
+    let m = r.len();
+    let n = 2 * m;
+    for i in 0..m {
+        let (p, q) = (2 * i, 2 * i + 1);
+        let mut reach = 0.0;
+        for j in 0..m {
+            let (s, t) = (2 * j, 2 * j + 1);
+            let blk =
+                (a[p * n + s].powi(2) + a[p * n + t].powi(2) + a[q * n + s].powi(2) + a[q * n + t].powi(2)).sqrt();
+            reach += blk * r[j];
+        }
+        if (b[p] * b[p] + b[q] * b[q]).sqrt() <= 4.0 * reach || r[i] <= 0.0 {
+            return false;
+        }
+    }
+    let rmax = r.iter().fold(0.0f64, |acc, &v| acc.max(v));
+    for _ in 0..60 {
+        let mut change = 0.0f64;
+        for i in 0..m {
+            let (p, q) = (2 * i, 2 * i + 1);
+            let mut v = [b[p], b[q]];
+            for j in 0..n {
+                v[0] += a[p * n + j] * x[j];
+                v[1] += a[q * n + j] * x[j];
+            }
+            let s = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            let y = [-r[i] * v[0] / s, -r[i] * v[1] / s];
+            change = change.max((y[0] - x[p]).abs()).max((y[1] - x[q]).abs());
+            x[p] = y[0];
+            x[q] = y[1];
+        }
+        if change <= 1e-14 * rmax {
+            break;
+        }
+    }
+    true
 }
 
 fn clip_to_discs(r: &[f64], x: &mut [f64]) {
@@ -259,7 +310,15 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
 
 /// Newton's method on the optimality conditions of given sticking and
 /// sliding sets; true when converged to round-off.
-fn newton_on_sets(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64], sliding: &[bool], lam: &mut [f64], vscale: f64) -> bool {
+fn newton_on_sets(
+    a: &[f64],
+    b: &[f64],
+    r: &[f64],
+    x: &mut [f64],
+    sliding: &[bool],
+    lam: &mut [f64],
+    vscale: f64,
+) -> bool {
     let m = r.len();
     let n = 2 * m;
     let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
@@ -376,7 +435,9 @@ mod tests {
     /// Brute force: the minimum of the objective over a fine polar grid of
     /// the disc (for one block).
     fn brute(h: [f64; 3], g: [f64; 2], r: f64) -> f64 {
-        let f = |x: [f64; 2]| 0.5 * (h[0] * x[0] * x[0] + 2.0 * h[1] * x[0] * x[1] + h[2] * x[1] * x[1]) + g[0] * x[0] + g[1] * x[1];
+        let f = |x: [f64; 2]| {
+            0.5 * (h[0] * x[0] * x[0] + 2.0 * h[1] * x[0] * x[1] + h[2] * x[1] * x[1]) + g[0] * x[0] + g[1] * x[1]
+        };
         let mut best = f64::INFINITY;
         for i in 0..=400 {
             let rho = r * i as f64 / 400.0;
@@ -415,10 +476,16 @@ mod tests {
             let v = [g[0] + h[0] * x[0] + h[1] * x[1], g[1] + h[1] * x[0] + h[2] * x[1]];
             let vn = (v[0] * v[0] + v[1] * v[1]).sqrt();
             if n < r * (1.0 - 1e-9) {
-                assert!(vn <= 1e-12 * (g[0].abs() + g[1].abs()), "stick must stop the contact: {v:?}");
+                assert!(
+                    vn <= 1e-12 * (g[0].abs() + g[1].abs()),
+                    "stick must stop the contact: {v:?}"
+                );
             } else {
                 let cosang = -(x[0] * v[0] + x[1] * v[1]) / (n * vn.max(f64::MIN_POSITIVE));
-                assert!(vn == 0.0 || cosang > 1.0 - 1e-9, "{h:?} {g:?}: slip force must oppose the velocity: cos = {cosang}, x {x:?} v {v:?}");
+                assert!(
+                    vn == 0.0 || cosang > 1.0 - 1e-9,
+                    "{h:?} {g:?}: slip force must oppose the velocity: cos = {cosang}, x {x:?} v {v:?}"
+                );
             }
         }
     }
@@ -448,7 +515,9 @@ mod tests {
         let velocities = |x0: [f64; 6]| {
             let mut x = x0;
             solve(&a, &b, &r, &mut x);
-            let v: Vec<f64> = (0..n).map(|i| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>()).collect();
+            let v: Vec<f64> = (0..n)
+                .map(|i| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>())
+                .collect();
             for c in 0..3 {
                 let p = -(x[2 * c] * v[2 * c] + x[2 * c + 1] * v[2 * c + 1]);
                 assert!(p >= -1e-15, "contact {c} puts energy in: {p}");

@@ -417,6 +417,12 @@ impl SupportContact {
                 FrictionTrial::Force { force, sticking } => {
                     self.outputs[k].friction_n = force;
                     self.outputs[k].sticking = sticking;
+                    if let (true, Friction::SpringDamper { stiffness_n_per_m, .. }) = (sticking, self.friction) {
+                        // the adherence spring stores energy
+                        let a = self.slots[k].anchor;
+                        let d = [pos[0] - a[0], pos[1] - a[1]];
+                        self.outputs[k].energy_j += 0.5 * stiffness_n_per_m * (d[0] * d[0] + d[1] * d[1]);
+                    }
                     add_rows(rows, force, &mut f[..nd]);
                 }
                 FrictionTrial::Implicit {
@@ -476,7 +482,7 @@ impl SupportContact {
             self.qp_x[2 * c + 1] = f0[1];
         }
         let mu_d = match self.friction {
-            Friction::ForceBalance { mu_dynamic, .. } => mu_dynamic,
+            Friction::ForceBalance { mu_dynamic, .. } | Friction::SpringDamper { mu_dynamic, .. } => mu_dynamic,
             _ => 0.0,
         };
         loop {

@@ -118,10 +118,28 @@ fn segment_plus_edge_force_is_close_to_the_single_point_force() {
     // lattice with static drag (see `paper_lattice`) the tube rests on the
     // downstream bars, segment contact only, and the two models agree
     // within 2.5 %.
+    //
+    // With the paper's edge law (edge spring K = 1e6 N/m, as the point
+    // model's) the mean is within 15 %. The default distributed law has no
+    // edge spring: at the edge the gap stiffness over the penetrating part
+    // of the extent acts instead, stiffer than the edge spring as soon as
+    // the penetrating length exceeds K / K_g = 5 mm, and the mean over the
+    // same seeds is 15.4 % above the point model: within 20 %.
+    for (law, bound) in [(EdgeContact::Hwd05, 0.15), (EdgeContact::Distributed, 0.20)] {
+        segment_plus_edge_against_point(law, bound);
+    }
+}
+
+fn segment_plus_edge_against_point(law: EdgeContact, bound: f64) {
     let (mut sp, mut sw, mut se) = (0.0, 0.0, 0.0);
     for seed in [11, 12, 13, 14] {
         let point = run(&cantilever(ContactModel::Point, 0.2, 3.0, seed));
-        let wide = run(&cantilever(width(0.015, KG), 0.2, 3.0, seed));
+        let model = ContactModel::FiniteWidth {
+            width_m: 0.015,
+            gap_stiffness_n_per_m2: KG,
+            edge_contact: law,
+        };
+        let wide = run(&cantilever(model, 0.2, 3.0, seed));
         let fp = point.supports[0].total.rms_impact_force_n;
         let fw = wide.supports[0].total.rms_impact_force_n;
         eprintln!(
@@ -135,9 +153,12 @@ fn segment_plus_edge_force_is_close_to_the_single_point_force() {
         se += frms(&wide, "edge");
     }
     let rel = (sw - sp).abs() / sp;
-    eprintln!("mean over seeds: finite width / point = {:.3}", sw / sp);
+    eprintln!("{law:?}: mean over seeds: finite width / point = {:.3}", sw / sp);
     assert!(se > 0.0, "edge contact expected at C/d_rsi = 0.2");
-    assert!(rel < 0.15, "finite width {sw} vs point {sp} (sums over seeds)");
+    assert!(
+        rel < bound,
+        "{law:?}: finite width {sw} vs point {sp} (sums over seeds)"
+    );
 }
 
 #[test]

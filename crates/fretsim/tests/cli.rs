@@ -25,6 +25,10 @@ fn base_case() -> String {
 
 /// Replace the first line starting with `key` (after trimming) by `with`.
 fn set_line(text: &str, key: &str, with: &str) -> String {
+    assert!(
+        text.lines().any(|l| l.trim_start().starts_with(key)),
+        "no line {key} to set"
+    );
     let mut done = false;
     text.lines()
         .map(|l| {
@@ -121,8 +125,8 @@ fn malformed_cases_exit_with_code_2_and_name_the_field() {
         ),
         (
             "negative stiffness",
-            set_line(&b, "contact_stiffness_n_per_m", "contact_stiffness_n_per_m = -1.0"),
-            "contact_stiffness_n_per_m",
+            set_line(&b, "gap_stiffness_n_per_m2", "gap_stiffness_n_per_m2 = -1.0"),
+            "gap_stiffness_n_per_m2",
         ),
         ("wall too thick", set_line(&b, "wall_m", "wall_m = 0.01"), "tube.wall_m"),
         (

@@ -35,6 +35,9 @@
 //! secular equation. The sweeps are warm-started from the previous
 //! iteration's forces.
 
+// Small dense index kernels read better with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 /// Largest relative change of the forces between two sweeps at which the
 /// block Gauss-Seidel iteration stops.
 const SWEEP_TOLERANCE: f64 = 1e-11;
@@ -133,7 +136,7 @@ pub fn disc_block_from(h: [f64; 3], g: [f64; 2], r: f64, mu_guess: &mut f64) -> 
         let dn = -(y1 * y1 / a1 + y2 * y2 / a2) / n;
         let dphi = -dn / (n * n);
         let mut next = mu - phi / dphi;
-        if !(next > lo && next < hi) || !next.is_finite() {
+        if !(next > lo && next < hi && next.is_finite()) {
             next = 0.5 * (lo + hi);
         }
         if hi - lo <= 1e-14 * hi {

@@ -46,6 +46,8 @@ const SWEEP_TOLERANCE: f64 = 1e-11;
 const MAX_SWEEPS: usize = 2000;
 /// Over-relaxation factor of the sweeps (1: plain block Gauss-Seidel).
 const RELAXATION: f64 = 1.3;
+/// Relative residual at which the active-set Newton iteration stops.
+const NEWTON_TOLERANCE: f64 = 1e-11;
 /// Sweeps between two active-set Newton attempts.
 const SWEEPS_PER_ROUND: usize = 4;
 
@@ -264,7 +266,6 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
         x.iter_mut().for_each(|v| *v = 0.0);
         return true;
     }
-    let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
     let mut sliding = vec![false; m];
     let mut lam = vec![0.0; m];
     for i in 0..m {
@@ -277,11 +278,30 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
         sliding[i] = (x[p] * x[p] + x[q] * x[q]).sqrt() >= r[i] * (1.0 - 1e-9);
     }
     for _round in 0..2 * m + 2 {
+        // start each sliding contact from its own block's exact solution
+        // with the others fixed (force and multiplier): Newton then
+        // converges in one or two iterations
         for i in 0..m {
             if sliding[i] {
                 let (p, q) = (2 * i, 2 * i + 1);
-                let v = [vel(x, p), vel(x, q)];
-                lam[i] = (-(v[0] * x[p] + v[1] * x[q]) / (r[i] * r[i])).max(0.0);
+                let mut g = [b[p], b[q]];
+                for j in 0..n {
+                    if j != p && j != q {
+                        g[0] += a[p * n + j] * x[j];
+                        g[1] += a[q * n + j] * x[j];
+                    }
+                }
+                let h = [a[p * n + p], 0.5 * (a[p * n + q] + a[q * n + p]), a[q * n + q]];
+                let mut mu = f64::NAN;
+                let y = disc_block_from(h, g, r[i], &mut mu);
+                x[p] = y[0];
+                x[q] = y[1];
+                if mu.is_nan() {
+                    // inside its disc: it sticks
+                    sliding[i] = false;
+                } else {
+                    lam[i] = mu;
+                }
             }
         }
         if !newton_on_sets(a, b, r, x, &sliding, &mut lam, vscale) {
@@ -311,6 +331,41 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
     false
 }
 
+/// Solve the dense `dim x dim` system `jac y = res` (row major in the
+/// first `dim * dim` entries of `jac`) by LU with partial pivoting: on the
+/// stack for the small sizes of the usual contact sets (the matrix padded
+/// with the identity), on the heap beyond. `None` when singular.
+fn small_solve(dim: usize, jac: &[f64], res: &[f64], y: &mut [f64]) -> Option<()> {
+    macro_rules! fixed {
+        ($d:literal) => {{
+            let m = nalgebra::SMatrix::<f64, $d, $d>::from_fn(|i, j| {
+                if i < dim && j < dim {
+                    jac[i * dim + j]
+                } else if i == j {
+                    1.0
+                } else {
+                    0.0
+                }
+            });
+            let r = nalgebra::SVector::<f64, $d>::from_fn(|i, _| if i < dim { res[i] } else { 0.0 });
+            let sol = m.lu().solve(&r)?;
+            y[..dim].copy_from_slice(&sol.as_slice()[..dim]);
+            Some(())
+        }};
+    }
+    match dim {
+        0..=4 => fixed!(4),
+        5..=6 => fixed!(6),
+        7..=12 => fixed!(12),
+        _ => {
+            let m = nalgebra::DMatrix::from_row_slice(dim, dim, &jac[..dim * dim]);
+            let sol = m.lu().solve(&nalgebra::DVector::from_column_slice(&res[..dim]))?;
+            y[..dim].copy_from_slice(sol.as_slice());
+            Some(())
+        }
+    }
+}
+
 /// Newton's method on the optimality conditions of given sticking and
 /// sliding sets; true when converged to round-off.
 fn newton_on_sets(
@@ -325,13 +380,26 @@ fn newton_on_sets(
     let m = r.len();
     let n = 2 * m;
     let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
-    let slide_idx: Vec<usize> = (0..m).filter(|&i| sliding[i]).collect();
-    let ns = slide_idx.len();
+    // unknowns: x, then l of each sliding contact (column n + slot[i])
+    let mut slot = [usize::MAX; 64];
+    let mut ns = 0;
+    for i in 0..m {
+        if sliding[i] {
+            if i < slot.len() {
+                slot[i] = ns;
+            }
+            ns += 1;
+        }
+    }
+    if m > slot.len() {
+        return false;
+    }
     let dim = n + ns;
-    let mut jac = nalgebra::DMatrix::<f64>::zeros(dim, dim);
-    let mut res = nalgebra::DVector::<f64>::zeros(dim);
+    let mut jac = vec![0.0; dim * dim];
+    let mut res = vec![0.0; dim];
+    let mut step = vec![0.0; dim];
     for _ in 0..10 {
-        jac.fill(0.0);
+        jac.iter_mut().for_each(|v| *v = 0.0);
         let mut worst = 0.0f64;
         let mut worst_norm = 0.0f64;
         for i in 0..m {
@@ -339,46 +407,43 @@ fn newton_on_sets(
                 let row = 2 * i + c;
                 if r[i] <= 0.0 {
                     // no capacity: x_i = 0
-                    jac[(row, row)] = 1.0;
+                    jac[row * dim + row] = 1.0;
                     res[row] = x[row];
                     continue;
                 }
                 let v = vel(x, row);
-                for j in 0..n {
-                    jac[(row, j)] = a[row * n + j];
-                }
+                jac[row * dim..row * dim + n].copy_from_slice(&a[row * n..row * n + n]);
                 if sliding[i] {
-                    let k = slide_idx.iter().position(|&s| s == i).expect("sliding contact");
-                    jac[(row, row)] += lam[i];
-                    jac[(row, n + k)] = x[row];
+                    jac[row * dim + row] += lam[i];
+                    jac[row * dim + n + slot[i]] = x[row];
                     res[row] = v + lam[i] * x[row];
                 } else {
                     res[row] = v;
                 }
                 worst = worst.max(res[row].abs());
             }
+            if sliding[i] {
+                let (p, q) = (2 * i, 2 * i + 1);
+                let k = n + slot[i];
+                jac[k * dim + p] = x[p];
+                jac[k * dim + q] = x[q];
+                res[k] = 0.5 * (x[p] * x[p] + x[q] * x[q] - r[i] * r[i]);
+                worst_norm = worst_norm.max(res[k].abs() / (r[i] * r[i]));
+            }
         }
-        for (k, &i) in slide_idx.iter().enumerate() {
-            let (p, q) = (2 * i, 2 * i + 1);
-            jac[(n + k, p)] = x[p];
-            jac[(n + k, q)] = x[q];
-            res[n + k] = 0.5 * (x[p] * x[p] + x[q] * x[q] - r[i] * r[i]);
-            worst_norm = worst_norm.max(res[n + k].abs() / (r[i] * r[i]));
-        }
-        if worst <= 1e-12 * vscale && worst_norm <= 1e-12 {
+        if worst <= NEWTON_TOLERANCE * vscale && worst_norm <= NEWTON_TOLERANCE {
             return true;
         }
-        let Some(step) = jac.clone().lu().solve(&res) else {
-            return false;
-        };
-        if !step.iter().all(|v| v.is_finite()) {
+        if small_solve(dim, &jac, &res, &mut step).is_none() || !step.iter().all(|v| v.is_finite()) {
             return false;
         }
         for j in 0..n {
             x[j] -= step[j];
         }
-        for (k, &i) in slide_idx.iter().enumerate() {
-            lam[i] -= step[n + k];
+        for i in 0..m {
+            if sliding[i] {
+                lam[i] -= step[n + slot[i]];
+            }
         }
     }
     false

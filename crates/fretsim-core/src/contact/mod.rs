@@ -173,6 +173,12 @@ pub struct SupportContact {
     rows: Vec<KinematicRows>,
     candidates: Vec<Candidate>,
     scratch: Vec<f64>,
+    /// Contact DOFs that some retained mode moves (support-local), and the
+    /// step flexibility on them (row major).
+    act: Vec<usize>,
+    flex_act: Vec<f64>,
+    /// Sliding-velocity rows of the Coulomb problem's contacts on `act`.
+    rows_act: Vec<f64>,
     /// Coulomb problem of the force-balance contacts: A, b, r, x.
     qp_a: Vec<f64>,
     qp_b: Vec<f64>,
@@ -274,6 +280,9 @@ impl SupportContact {
             rows: vec![[[0.0; MAX_SUPPORT_DOFS]; 2]; n_slots],
             candidates: Vec::with_capacity(n_slots),
             scratch: vec![0.0; 4 * nd],
+            act: (0..nd).collect(),
+            flex_act: vec![0.0; nd * nd],
+            rows_act: vec![0.0; 2 * n_slots * nd],
             qp_a: vec![0.0; 4 * n_slots * n_slots],
             qp_b: vec![0.0; 2 * n_slots],
             qp_r: vec![0.0; n_slots],
@@ -303,6 +312,17 @@ impl SupportContact {
     /// Set the step flexibility block (n x n, row major).
     pub fn set_flexibility(&mut self, flex: &[f64]) {
         self.flex.copy_from_slice(flex);
+        // the DOFs some retained mode moves, and G on them
+        let nd = self.n_dofs();
+        self.act = (0..nd).filter(|&i| flex[i * nd + i] != 0.0).collect();
+        let na = self.act.len();
+        self.flex_act = vec![0.0; na * na];
+        for (i, &a) in self.act.iter().enumerate() {
+            for (j, &b) in self.act.iter().enumerate() {
+                self.flex_act[i * na + j] = flex[a * nd + b];
+            }
+        }
+        self.rows_act = vec![0.0; 2 * self.slots.len() * na];
     }
 
     /// Outputs of the last evaluation, one per slot.
@@ -446,34 +466,45 @@ impl SupportContact {
         let nd = self.n_dofs();
         let m = self.candidates.len();
         let nn = 2 * m;
+        // everything on the DOFs some mode moves (G is zero elsewhere)
+        let na = self.act.len();
         // velocity the contact DOFs would have with the forces known so far
         // (normal forces, explicit friction): v + (2/dt) G (f - f_prev)
         let (vel, rest) = self.scratch.split_at_mut(nd);
         let (df, rest) = rest.split_at_mut(nd);
         let gp = &mut rest[..nd];
-        for i in 0..nd {
-            df[i] = f[i] - f_prev[i];
+        for (d, &i) in df.iter_mut().zip(&self.act) {
+            *d = f[i] - f_prev[i];
         }
-        for i in 0..nd {
-            vel[i] = v[i] + two_over_dt * dot(&self.flex[i * nd..(i + 1) * nd], df);
+        // G df by columns (G is symmetric): independent lanes, no long
+        // dependency chain of a row dot product
+        sym_times(&self.flex_act, &df[..na], &mut vel[..na]);
+        for (k, &i) in self.act.iter().enumerate() {
+            vel[k] = v[i] + two_over_dt * vel[k];
+        }
+        for (c, kc) in self.candidates.iter().enumerate() {
+            for r in 0..2 {
+                let src = &self.rows[kc.slot][r];
+                let dst = &mut self.rows_act[(2 * c + r) * na..(2 * c + r + 1) * na];
+                for (d, &i) in dst.iter_mut().zip(&self.act) {
+                    *d = src[i];
+                }
+            }
         }
         let a = &mut self.qp_a[..nn * nn];
-        for (cb, kb) in self.candidates.iter().enumerate() {
-            for s in 0..2 {
-                let rb = &self.rows[kb.slot][s];
-                for (i, g) in gp.iter_mut().enumerate() {
-                    *g = dot(&self.flex[i * nd..(i + 1) * nd], &rb[..nd]);
-                }
-                for (ca, ka) in self.candidates.iter().enumerate() {
-                    for r in 0..2 {
-                        a[(2 * ca + r) * nn + 2 * cb + s] = two_over_dt * dot(&self.rows[ka.slot][r][..nd], gp);
-                    }
-                }
+        for jb in 0..nn {
+            let rb = &self.rows_act[jb * na..(jb + 1) * na];
+            sym_times(&self.flex_act, rb, &mut gp[..na]);
+            // A is symmetric: the upper triangle, mirrored
+            for ia in 0..=jb {
+                let x = two_over_dt * dot(&self.rows_act[ia * na..(ia + 1) * na], &gp[..na]);
+                a[ia * nn + jb] = x;
+                a[jb * nn + ia] = x;
             }
         }
         for (c, k) in self.candidates.iter().enumerate() {
             for r in 0..2 {
-                self.qp_b[2 * c + r] = dot(&self.rows[k.slot][r][..nd], vel);
+                self.qp_b[2 * c + r] = dot(&self.rows_act[(2 * c + r) * na..(2 * c + r + 1) * na], &vel[..na]);
             }
             self.qp_r[c] = k.capacity_n;
             // warm start: the force of the previous iteration
@@ -692,6 +723,21 @@ impl SupportContact {
 #[inline]
 fn norm2(x: [f64; 2]) -> f64 {
     (x[0] * x[0] + x[1] * x[1]).sqrt()
+}
+
+/// `out = G x` for a symmetric `G` (row major, `n x n`, n = x.len()), as a
+/// sum of scaled columns skipping the zero entries of `x`.
+#[inline]
+fn sym_times(g: &[f64], x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    out.iter_mut().for_each(|o| *o = 0.0);
+    for (j, &c) in x.iter().enumerate() {
+        if c != 0.0 {
+            for (o, &gj) in out.iter_mut().zip(&g[j * n..(j + 1) * n]) {
+                *o += gj * c;
+            }
+        }
+    }
 }
 
 #[inline]

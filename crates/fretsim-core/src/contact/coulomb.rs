@@ -46,6 +46,9 @@ const SWEEP_TOLERANCE: f64 = 1e-11;
 const MAX_SWEEPS: usize = 2000;
 /// Over-relaxation factor of the sweeps (1: plain block Gauss-Seidel).
 const RELAXATION: f64 = 1.3;
+/// Contacts of one Coulomb problem whose scratch lives on the stack (more
+/// are solved by the sweeps alone).
+const STACK_CONTACTS: usize = 8;
 /// Relative residual at which the active-set Newton iteration stops.
 const NEWTON_TOLERANCE: f64 = 1e-11;
 /// Sweeps between two active-set Newton attempts.
@@ -175,12 +178,21 @@ pub fn solve(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> usize {
     if all_sliding(a, b, r, x) {
         return 0;
     }
+    let m = r.len();
     let mut total = 0;
-    let mut trial = x.to_vec();
+    // scratch on the stack for the usual few contacts
+    let mut stack = [0.0f64; 2 * STACK_CONTACTS];
+    let mut heap = Vec::new();
+    let trial: &mut [f64] = if m <= STACK_CONTACTS {
+        &mut stack[..2 * m]
+    } else {
+        heap.resize(2 * m, 0.0);
+        &mut heap
+    };
     while total < MAX_SWEEPS {
         trial.copy_from_slice(x);
-        if active_set_newton(a, b, r, &mut trial) {
-            x.copy_from_slice(&trial);
+        if active_set_newton(a, b, r, trial) {
+            x.copy_from_slice(trial);
             return total;
         }
         // a few sweeps bring the sticking and sliding sets closer to the
@@ -266,8 +278,14 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
         x.iter_mut().for_each(|v| *v = 0.0);
         return true;
     }
-    let mut sliding = vec![false; m];
-    let mut lam = vec![0.0; m];
+    if m > STACK_CONTACTS {
+        // (more contacts than a support usually has: the sweeps)
+        return false;
+    }
+    let mut sliding_buf = [false; STACK_CONTACTS];
+    let mut lam_buf = [0.0f64; STACK_CONTACTS];
+    let sliding = &mut sliding_buf[..m];
+    let lam = &mut lam_buf[..m];
     for i in 0..m {
         let (p, q) = (2 * i, 2 * i + 1);
         if r[i] <= 0.0 {
@@ -304,7 +322,7 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
                 }
             }
         }
-        if !newton_on_sets(a, b, r, x, &sliding, &mut lam, vscale) {
+        if !newton_on_sets(a, b, r, x, sliding, lam, vscale) {
             return false;
         }
         let mut changed = false;
@@ -325,6 +343,16 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
             }
         }
         if !changed {
+            // the sliding forces exactly on their circles (Newton stops at
+            // a relative residual of NEWTON_TOLERANCE)
+            for i in 0..m {
+                let (p, q) = (2 * i, 2 * i + 1);
+                let s = (x[p] * x[p] + x[q] * x[q]).sqrt();
+                if sliding[i] && s > 0.0 {
+                    x[p] *= r[i] / s;
+                    x[q] *= r[i] / s;
+                }
+            }
             return true;
         }
     }
@@ -381,23 +409,27 @@ fn newton_on_sets(
     let n = 2 * m;
     let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
     // unknowns: x, then l of each sliding contact (column n + slot[i])
-    let mut slot = [usize::MAX; 64];
+    let mut slot = [usize::MAX; STACK_CONTACTS];
     let mut ns = 0;
     for i in 0..m {
         if sliding[i] {
-            if i < slot.len() {
-                slot[i] = ns;
-            }
+            slot[i] = ns;
             ns += 1;
         }
     }
-    if m > slot.len() {
-        return false;
-    }
     let dim = n + ns;
-    let mut jac = vec![0.0; dim * dim];
-    let mut res = vec![0.0; dim];
-    let mut step = vec![0.0; dim];
+    // scratch on the stack up to dimension 12 (four contacts, the usual
+    // lattice), zeroed only as far as used
+    let mut small = [0.0f64; 12 * 12 + 2 * 12];
+    let mut large = Vec::new();
+    let buf: &mut [f64] = if dim <= 12 {
+        &mut small[..dim * dim + 2 * dim]
+    } else {
+        large.resize(dim * dim + 2 * dim, 0.0);
+        &mut large
+    };
+    let (jac, rest) = buf.split_at_mut(dim * dim);
+    let (res, step) = rest.split_at_mut(dim);
     for _ in 0..10 {
         jac.iter_mut().for_each(|v| *v = 0.0);
         let mut worst = 0.0f64;
@@ -434,7 +466,7 @@ fn newton_on_sets(
         if worst <= NEWTON_TOLERANCE * vscale && worst_norm <= NEWTON_TOLERANCE {
             return true;
         }
-        if small_solve(dim, &jac, &res, &mut step).is_none() || !step.iter().all(|v| v.is_finite()) {
+        if small_solve(dim, jac, res, step).is_none() || !step.iter().all(|v| v.is_finite()) {
             return false;
         }
         for j in 0..n {

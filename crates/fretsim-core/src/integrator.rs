@@ -1213,8 +1213,8 @@ fn pseudo_force(
         u_c[a] = u_new;
         v_c[a] = v_star[a] + two_dt * g;
     }
-    for s in supports.iter_mut() {
-        s.commit();
+    for (k, s) in supports.iter_mut().enumerate() {
+        s.commit(&u_c[p.offsets[k]..p.offsets[k + 1]]);
     }
     f_c.copy_from_slice(f_old);
     Solve {
@@ -1443,7 +1443,7 @@ impl Integrator {
                 2.0 / self.dt,
                 &mut st.f_c[a..b],
             );
-            s.commit();
+            s.commit(&st.u_c[a..b]);
         }
         for &c in &self.inactive {
             st.f_c[c] = 0.0;

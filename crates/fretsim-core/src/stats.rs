@@ -11,7 +11,9 @@
 //! - normal work rate `W_N = (1/T) int |Fn| |v_slide| dt` (W), the sliding
 //!   speed of each contact taken at its load centroid; adherence (sticking)
 //!   contributes nothing;
-//! - friction power `(1/T) int -F_f . v_slide dt` (W);
+//! - friction power `(1/T) int -F_f . v_slide dt` (W) over sliding
+//!   contacts: an adherence (sticking) contact's spring stores and returns
+//!   energy, which is not dissipation, so it counts in neither;
 //! - segment contact: mean contact length over segment-contact time, and the
 //!   r.m.s. contact pressure of HWD05 Eq. (34),
 //!   `P_imp = sqrt(mean((F/b)^2))` over the whole record (N/m);
@@ -182,8 +184,8 @@ impl SupportAccumulator {
             let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
             if !o.sticking {
                 w[k] += o.normal_n * speed;
+                pf[k] -= o.friction_n[0] * v[0] + o.friction_n[1] * v[1];
             }
-            pf[k] -= o.friction_n[0] * v[0] + o.friction_n[1] * v[1];
             len[k] += o.length_m;
         }
         for t in ContactType::ALL {

@@ -40,7 +40,9 @@ fn width_support(law: EdgeContact) -> SupportContact {
 fn path(theta: f64, le: f64, u: &mut [f64]) {
     u.iter_mut().for_each(|x| *x = 0.0);
     let ya = C * (1.0 + 2.0 * theta.cos());
-    let slope = 2.5e-3 * theta.sin() + 1.0e-3 * theta.cos();
+    // not mirror-symmetric: the slope where the PCN crosses the clearance
+    // (theta = pi/2, 3 pi/2) is 4.5e-3 on one side and -2.5e-3 on the other
+    let slope = 3.5e-3 * theta.sin() + 1.0e-3;
     let bend = 4e-6 * (2.0 * theta).sin();
     for (k, dx) in [-le, 0.0, le].into_iter().enumerate() {
         let o = k * DOF_PER_NODE;
@@ -102,6 +104,21 @@ fn distributed_edge_law_does_no_work_around_a_closed_path() {
     );
     assert!(scale > 0.0);
     assert!(work.abs() <= 1e-9 * scale, "loop work {work:e} J against {scale:e} J");
+}
+
+#[test]
+fn hwd05_edge_switch_is_not_conservative() {
+    // the same path with the paper's switch between the edge spring and the
+    // gap stiffness: where the PCN crosses the clearance with the tube
+    // tilted, the edge spring's energy K delta_B^2 / 2 differs from the gap
+    // stiffness's, and the two crossings differ, so the loop does net work
+    let (work, scale, seen) = loop_work(EdgeContact::Hwd05, 40_000);
+    eprintln!("hwd05: loop work {work:.3e} J, |work| {scale:.3e} J, types {seen:?}");
+    assert!(seen[ContactType::Edge.index()] && seen[ContactType::Segment.index()]);
+    assert!(
+        work.abs() > 1e-3 * scale,
+        "the switch was expected to do net work: {work:e} J against {scale:e} J"
+    );
 }
 
 /// The paper's set-up: the cantilever pressed by the static drag (Cd = 1)

@@ -171,6 +171,10 @@ pub struct SupportContact {
     slots: Vec<FrictionSlot>,
     outputs: Vec<SlotOutput>,
     rows: Vec<KinematicRows>,
+    /// The rows at the last commit: a spring-damper contact in adherence
+    /// measures and loads through them within a step (a fixed linear map,
+    /// so its spring is exactly conservative under the trapezoidal rule).
+    committed_rows: Vec<KinematicRows>,
     candidates: Vec<Candidate>,
     scratch: Vec<f64>,
     /// Contact DOFs that some retained mode moves (support-local), and the
@@ -278,6 +282,7 @@ impl SupportContact {
             slots: vec![FrictionSlot::default(); n_slots],
             outputs: vec![SlotOutput::default(); n_slots],
             rows: vec![[[0.0; MAX_SUPPORT_DOFS]; 2]; n_slots],
+            committed_rows: vec![[[0.0; MAX_SUPPORT_DOFS]; 2]; n_slots],
             candidates: Vec::with_capacity(n_slots),
             scratch: vec![0.0; 4 * nd],
             act: (0..nd).collect(),
@@ -426,7 +431,16 @@ impl SupportContact {
                 continue;
             }
             let out = self.outputs[k];
-            let rows = &self.rows[k];
+            let slot = &self.slots[k];
+            let adherent = matches!(self.friction, Friction::SpringDamper { .. })
+                && slot.sticking
+                && slot.in_contact
+                && !slot.latched;
+            let rows = if adherent {
+                &self.committed_rows[k]
+            } else {
+                &self.rows[k]
+            };
             let vs = [dot(&rows[0][..nd], v), dot(&rows[1][..nd], v)];
             let pos = [dot(&rows[0][..nd], u), dot(&rows[1][..nd], u)];
             self.outputs[k].slide_velocity = vs;
@@ -546,8 +560,19 @@ impl SupportContact {
     }
 
     /// Commit the friction memory after a converged step.
-    pub fn commit(&mut self) {
-        for (slot, out) in self.slots.iter_mut().zip(&self.outputs) {
+    ///
+    /// `u` are the contact DOFs at the end of the step. A spring-damper
+    /// contact that stays in adherence keeps its spring's stretch when its
+    /// load centroid moves (the rows change with the load distribution):
+    /// the anchor follows the change of the rows, so that re-weighting the
+    /// contact neither stores nor releases energy.
+    pub fn commit(&mut self, u: &[f64]) {
+        let nd = self.n_dofs();
+        let sdfm = matches!(self.friction, Friction::SpringDamper { .. });
+        for k in 0..self.slots.len() {
+            let slot = &mut self.slots[k];
+            let out = &self.outputs[k];
+            let held = slot.sticking && slot.in_contact && !slot.latched;
             friction::commit(
                 &self.friction,
                 slot,
@@ -557,6 +582,15 @@ impl SupportContact {
                 out.friction_n,
                 out.sticking,
             );
+            if sdfm && held && slot.sticking && out.normal_n > 0.0 {
+                for c in 0..2 {
+                    let moved: f64 = (0..nd)
+                        .map(|i| (self.rows[k][c][i] - self.committed_rows[k][c][i]) * u[i])
+                        .sum();
+                    slot.anchor[c] += moved;
+                }
+            }
+            self.committed_rows[k] = self.rows[k];
         }
     }
 

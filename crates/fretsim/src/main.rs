@@ -266,6 +266,12 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
         }
     };
     result.solver.wall_s = wall;
+    // every warning of the run in summary.json, those of reading the case
+    // first (they were printed when the case was read)
+    let mut all = loaded.warnings.clone();
+    all.append(&mut result.warnings);
+    let printed = loaded.warnings.len();
+    result.warnings = all;
     let case_json = loaded.resolved.to_json_value();
     let doc = match output::summary_json(&result, case.seed, case_json, &path.display().to_string()) {
         Ok(d) => d,
@@ -281,7 +287,7 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
         &out.join("summary.json"),
         serde_json::to_string_pretty(&doc)?.as_bytes(),
     )?;
-    for w in &result.warnings {
+    for w in &result.warnings[printed..] {
         eprintln!("warning: {w}");
     }
     if !quiet {

@@ -334,3 +334,31 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
         d["supports"][0]["rms_displacement_m"]
     );
 }
+
+#[test]
+fn warnings_of_reading_the_case_reach_summary_json() {
+    // a concentrated stiffness given to a finite-width support with the
+    // distributed edge law is unused: a warning at reading, which must also
+    // be in the run's summary.json, once
+    let dir = scratch("load-warnings");
+    let case = short_case(&dir);
+    let text = std::fs::read_to_string(&case).unwrap();
+    let text = set_line(
+        &text,
+        "gap_stiffness_n_per_m2",
+        "gap_stiffness_n_per_m2 = 2.0e8\ncontact_stiffness_n_per_m = 1.0e6",
+    );
+    std::fs::write(&case, text).unwrap();
+    let s = run_summary(&case, &dir.join("out"), 1);
+    let w: Vec<&str> = s["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    let hits = w
+        .iter()
+        .filter(|w| w.contains("contact_stiffness_n_per_m") && w.contains("not used"))
+        .count();
+    assert_eq!(hits, 1, "{w:?}");
+}

@@ -3,7 +3,15 @@
 //! `cargo bench -p fretsim` runs each case a few times and reports the best
 //! and median wall time, simulated seconds per wall second and ns per step.
 //! Wall time on a shared machine is noisy: compare medians, and rerun.
+//!
+//! The `pressed-*` cases are the paper's set-up of issue 7's case A:
+//! `bench-width` with the static drag of Cd = 1 pressing the tube into the
+//! V of the rhomboid lattice, every clearance 2.43e-6 m, 12 modes per
+//! plane, the default time step, 2 s, with each friction law, and the same
+//! without the static drag; their ratios to VLFM and to the case without
+//! drag are printed at the end.
 
+use fretsim_core::case::{Case, FlexuralCount, ForcingSource, Friction, SupportGeometry};
 use fretsim_core::simulation::{self, NoObserver, RunOptions};
 use std::path::Path;
 use std::time::Instant;
@@ -15,25 +23,53 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(3);
+    let mut cases: Vec<(String, Case)> = Vec::new();
     for name in ["bench-point", "bench-width"] {
+        let path = root.join("examples").join(format!("{name}.toml"));
+        match fretsim_io::load_case(&path) {
+            Ok(l) => cases.push((name.to_string(), l.case)),
+            Err(e) => eprintln!("{name}: cannot load {}: {e}", path.display()),
+        }
+    }
+    if let Some((_, width)) = cases.iter().find(|(n, _)| n == "bench-width").cloned() {
+        let laws = [
+            ("fbfm", width.supports[0].friction),
+            (
+                "vlfm",
+                Friction::VelocityLimited {
+                    mu: 0.1,
+                    v0_m_per_s: 1e-4,
+                },
+            ),
+            (
+                "sdfm",
+                Friction::SpringDamper {
+                    mu_static: 0.1,
+                    mu_dynamic: 0.1,
+                    stiffness_n_per_m: 1e5,
+                    damping_n_s_per_m: 0.0,
+                },
+            ),
+        ];
+        for (law, friction) in laws {
+            cases.push((format!("pressed-{law}"), pressed(&width, friction, true)));
+        }
+        cases.push((
+            "pressed-fbfm-no-drag".into(),
+            pressed(&width, width.supports[0].friction, false),
+        ));
+    }
+    let mut medians = std::collections::BTreeMap::new();
+    for (name, case) in &cases {
         if !filter.is_empty() && !filter.iter().any(|f| name.contains(f.as_str())) {
             continue;
         }
-        let path = root.join("examples").join(format!("{name}.toml"));
-        let loaded = match fretsim_io::load_case(&path) {
-            Ok(l) => l,
-            Err(e) => {
-                eprintln!("{name}: cannot load {}: {e}", path.display());
-                continue;
-            }
-        };
         let mut times = Vec::new();
         let mut steps = 0;
         let mut dt = 0.0;
         for _ in 0..repeats {
             let t0 = Instant::now();
-            let r =
-                simulation::run(&loaded.case, RunOptions { threads: 1 }, &mut NoObserver).expect("benchmark case runs");
+            let r = simulation::run(case, RunOptions { threads: 1 }, &mut NoObserver).expect("benchmark case runs");
             times.push(t0.elapsed().as_secs_f64());
             steps = r.solver.steps;
             dt = r.solver.dt_s;
@@ -42,10 +78,47 @@ fn main() {
         let med = times[times.len() / 2];
         let best = times[0];
         let sim = steps as f64 * dt;
+        medians.insert(name.clone(), med / steps as f64);
         println!(
             "{name}: {steps} steps of {dt:.1e} s ({sim:.2} s simulated): best {best:.3} s, median {med:.3} s wall; {:.2} simulated s per wall s, {:.0} ns/step (median)",
             sim / med,
             med / steps as f64 * 1e9
         );
     }
+    let ratio = |a: &str, b: &str| medians.get(a).zip(medians.get(b)).map(|(x, y)| x / y);
+    for (a, b) in [
+        ("pressed-fbfm", "pressed-vlfm"),
+        ("pressed-sdfm", "pressed-vlfm"),
+        ("pressed-fbfm", "pressed-fbfm-no-drag"),
+    ] {
+        if let Some(r) = ratio(a, b) {
+            println!("cost per step {a} / {b}: {r:.2}");
+        }
+    }
+}
+
+/// Issue 7's case A from `bench-width`: see the module docs.
+fn pressed(width: &Case, friction: Friction, drag: bool) -> Case {
+    let mut c = width.clone();
+    c.supports[0].friction = friction;
+    if let SupportGeometry::Bars(bars) = &mut c.supports[0].geometry {
+        for b in bars {
+            b.clearance_m = 2.43e-6;
+        }
+    }
+    if let ForcingSource::Turbulence {
+        static_drag_n_per_m, ..
+    } = &mut c.excitation.source
+    {
+        let f = c.excitation.flow;
+        *static_drag_n_per_m = if drag {
+            0.5 * f.density_kg_per_m3 * f.velocity_m_per_s.powi(2) * f.diameter_m
+        } else {
+            0.0
+        };
+    }
+    c.modes.flexural = FlexuralCount::PerPlane(12);
+    c.solver.dt_s = None;
+    c.solver.duration_s = 2.0;
+    c
 }

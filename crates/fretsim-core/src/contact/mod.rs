@@ -123,6 +123,7 @@ pub struct SlotOutput {
 pub struct ContactMemory {
     slots: Vec<FrictionSlot>,
     outputs: Vec<SlotOutput>,
+    slid: Vec<bool>,
 }
 
 /// Sliding-velocity map of one contact: rows `t` and `a` over the
@@ -190,6 +191,8 @@ pub struct SupportContact {
     qp_x: Vec<f64>,
     /// Largest block Gauss-Seidel sweep count of one Coulomb solve.
     pub max_coulomb_sweeps: usize,
+    /// Per slot: the last Coulomb solution had it sliding (warm start).
+    slid: Vec<bool>,
 }
 
 /// A force-balance contact in the step's Coulomb problem.
@@ -293,6 +296,7 @@ impl SupportContact {
             qp_r: vec![0.0; n_slots],
             qp_x: vec![0.0; 2 * n_slots],
             max_coulomb_sweeps: 0,
+            slid: vec![false; n_slots],
         }
     }
 
@@ -342,6 +346,7 @@ impl SupportContact {
         ContactMemory {
             slots: self.slots.clone(),
             outputs: self.outputs.clone(),
+            slid: self.slid.clone(),
         }
     }
 
@@ -349,6 +354,7 @@ impl SupportContact {
     pub fn set_memory(&mut self, m: &ContactMemory) {
         self.slots.copy_from_slice(&m.slots);
         self.outputs.copy_from_slice(&m.outputs);
+        self.slid.copy_from_slice(&m.slid);
     }
 
     /// Reset the friction memory (start of a run).
@@ -521,10 +527,19 @@ impl SupportContact {
                 self.qp_b[2 * c + r] = dot(&self.rows_act[(2 * c + r) * na..(2 * c + r + 1) * na], &vel[..na]);
             }
             self.qp_r[c] = k.capacity_n;
-            // warm start: the force of the previous iteration
+            // warm start: the force of the previous iteration, a sliding
+            // one at the new capacity (so that the solver's first guess of
+            // the sliding set is the previous one even when the normal
+            // force grew)
             let f0 = self.outputs[k.slot].friction_n;
-            self.qp_x[2 * c] = f0[0];
-            self.qp_x[2 * c + 1] = f0[1];
+            let n0 = norm2(f0);
+            let s = if self.slid[k.slot] && n0 > 0.0 {
+                k.capacity_n / n0
+            } else {
+                1.0
+            };
+            self.qp_x[2 * c] = s * f0[0];
+            self.qp_x[2 * c + 1] = s * f0[1];
         }
         let mu_d = match self.friction {
             Friction::ForceBalance { mu_dynamic, .. } | Friction::SpringDamper { mu_dynamic, .. } => mu_dynamic,
@@ -555,6 +570,7 @@ impl SupportContact {
             let out = &mut self.outputs[k.slot];
             out.friction_n = force;
             out.sticking = norm2(force) < k.capacity_n * (1.0 - 1e-9);
+            self.slid[k.slot] = !out.sticking;
             add_rows(&self.rows[k.slot], force, &mut f[..nd]);
         }
     }

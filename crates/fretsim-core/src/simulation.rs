@@ -8,7 +8,9 @@
 //!    `Q_i(t) = g_y,i f_y(t) + g_z,i f_z(t)` with `g = Phi^T b` and `b` the
 //!    consistent load vector of a unit line load over the forced span;
 //! 3. the linear run with supports inactive under the same forcing, giving
-//!    `d_rsi` at each support (the normalising displacement of HWD05 Sect. 3);
+//!    `d_rsi` at each support (the normalising displacement of HWD05 Sect. 3:
+//!    the r.m.s. resultant displacement `sqrt(mean(u_y^2 + u_z^2))`, mean
+//!    included);
 //! 4. the nonlinear run with the supports, statistics accumulated while
 //!    stepping, observers called at the output stride.
 //!
@@ -21,7 +23,8 @@ use crate::contact::{ContactType, SupportContact};
 use crate::excitation::{self, ExcitationError};
 use crate::integrator::{Integrator, IterationStats, LinearModal, ModalSystem, State};
 use crate::modal::{self, ModalBasis, ModalError, Plane};
-use crate::stats::{SupportAccumulator, TypeStats};
+use crate::stats::{DisplacementSums, SupportAccumulator, TypeStats};
+pub use crate::stats::{Rms3, Yz};
 use crate::tube::{dof_index, Dof, NodeConstraint};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -434,15 +437,19 @@ pub fn forcing_records_with(case: &Case, prep: &Prepared, threads: usize) -> Res
     }
 }
 
-/// Result of the linear support-inactive run.
+/// Result of the linear support-inactive run, per support node over the
+/// analysed record; per direction `rms^2 = mean^2 + std^2`.
 #[derive(Debug, Clone, Serialize)]
 pub struct LinearRun {
-    /// r.m.s. of the fluctuating displacement (mean removed) `[y, z,
-    /// resultant]` at each support node (m); the resultant is `d_rsi`.
-    pub rms_displacement_m: Vec<[f64; 3]>,
-    /// Mean displacement `[y, z]` at each support node (m): the static drag
-    /// deflection.
-    pub mean_displacement_m: Vec<[f64; 2]>,
+    /// r.m.s. displacement with the mean included (m); the resultant
+    /// `sqrt(mean(u_y^2 + u_z^2))` is HWD05's `d_rsi`.
+    pub rms_displacement_m: Vec<Rms3>,
+    /// Standard deviation of the displacement (mean removed) (m); the
+    /// resultant `sqrt(var_y + var_z)` is the fluctuating part of `d_rsi`.
+    pub std_displacement_m: Vec<Rms3>,
+    /// Mean displacement (m): the static deflection under the mean forcing
+    /// (the static drag).
+    pub mean_displacement_m: Vec<Yz>,
     /// Mean input power over the analysed record (W); tracked for a
     /// measured force history only (it is then W_tur).
     #[serde(rename = "input_power_W", skip_serializing_if = "Option::is_none")]
@@ -450,6 +457,14 @@ pub struct LinearRun {
     /// Mean power dissipated by modal damping (W), with `input_power_w`.
     #[serde(rename = "dissipated_power_W", skip_serializing_if = "Option::is_none")]
     pub dissipated_power_w: Option<f64>,
+}
+
+impl LinearRun {
+    /// `d_rsi` of each support (m): the r.m.s. resultant displacement, mean
+    /// included.
+    pub fn d_rsi_m(&self) -> Vec<f64> {
+        self.rms_displacement_m.iter().map(|r| r.resultant).collect()
+    }
 }
 
 fn modal_system(prep: &Prepared, dofs: &[usize]) -> ModalSystem {
@@ -506,8 +521,8 @@ fn linear_system(case: &Case, prep: &Prepared) -> ModalSystem {
 
 /// Sums of the observed support displacements of the linear run.
 struct LinearStats {
-    /// Per support: sum y, sum z, sum y^2, sum z^2.
-    sums: Vec<[f64; 4]>,
+    /// Per support.
+    sums: Vec<DisplacementSums>,
     count: u64,
     first_analysed: usize,
 }
@@ -519,11 +534,7 @@ impl LinearStats {
         if k > self.first_analysed {
             self.count += 1;
             for (s, u) in self.sums.iter_mut().zip(u.chunks_exact(2)) {
-                let (y, z) = (u[0], u[1]);
-                s[0] += y;
-                s[1] += z;
-                s[2] += y * y;
-                s[3] += z * z;
+                s.add(u[0], u[1]);
             }
         }
     }
@@ -563,7 +574,7 @@ impl LinearTracker {
         LinearTracker {
             lin: None,
             stats: LinearStats {
-                sums: vec![[0.0; 4]; case.supports.len()],
+                sums: vec![DisplacementSums::default(); case.supports.len()],
                 count: 0,
                 first_analysed: prep.first_analysed_step,
             },
@@ -591,18 +602,11 @@ impl LinearTracker {
         let st = &self.stats;
         let n = st.count.max(1) as f64;
         let t = n * dt;
-        let var = |sum: f64, sq: f64| (sq / n - (sum / n).powi(2)).max(0.0);
         let tracked = self.lin.as_ref().filter(|l| l.track_energy);
         LinearRun {
-            rms_displacement_m: st
-                .sums
-                .iter()
-                .map(|s| {
-                    let (vy, vz) = (var(s[0], s[2]), var(s[1], s[3]));
-                    [vy.sqrt(), vz.sqrt(), (vy + vz).sqrt()]
-                })
-                .collect(),
-            mean_displacement_m: st.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
+            rms_displacement_m: st.sums.iter().map(DisplacementSums::rms).collect(),
+            std_displacement_m: st.sums.iter().map(DisplacementSums::std).collect(),
+            mean_displacement_m: st.sums.iter().map(DisplacementSums::mean).collect(),
             input_power_w: tracked.map(|l| l.energy.input_j / t),
             dissipated_power_w: tracked.map(|l| l.energy.modal_damping_j / t),
         }
@@ -615,7 +619,7 @@ fn linear_energy(case: &Case) -> bool {
     matches!(case.excitation.source, ForcingSource::History(_))
 }
 
-/// The linear run with supports inactive: r.m.s. displacement at the
+/// The linear run with supports inactive: displacement statistics at the
 /// support nodes over the analysed record.
 pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> LinearRun {
     let mut lin = LinearTracker::new(case, prep, forcing, linear_energy(case));
@@ -698,22 +702,11 @@ pub struct ForcingSummary {
     pub parseval_relative_error: f64,
 }
 
-/// Displacement r.m.s. at a support node.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Rms3 {
-    /// Lift direction (m).
-    pub y: f64,
-    /// Drag direction (m).
-    pub z: f64,
-    /// Resultant (m).
-    pub resultant: f64,
-}
-
 /// Dimensionless results of HWD05 Sect. 3 (normalisations of the physics
 /// notes).
 #[derive(Debug, Clone, Serialize)]
 pub struct Dimensionless {
-    /// C_r / d_rsi.
+    /// C_r / d_rsi (`d_rsi` with the mean included).
     pub clearance: f64,
     /// F_rms / (F_tur L).
     pub rms_impact_force: f64,
@@ -755,17 +748,27 @@ pub struct SupportSummary {
     pub model: &'static str,
     /// Smallest radial clearance (m).
     pub clearance_m: f64,
-    /// r.m.s. resultant displacement at the support, supports inactive (m).
+    /// `d_rsi` (m), HWD05 Sect. 3: the r.m.s. resultant displacement with
+    /// the mean included, `sqrt(mean(u_y^2 + u_z^2))`, at the support node
+    /// of the linear tube with supports inactive under the same forcing.
     pub d_rsi_m: f64,
-    /// C_r / d_rsi.
+    /// The fluctuating part of `d_rsi` (mean removed), `sqrt(var_y +
+    /// var_z)` of the same record (m); the mean of that record is
+    /// `linear_support_inactive.mean_displacement_m`.
+    pub d_rsi_fluctuating_m: f64,
+    /// C_r / d_rsi (`d_rsi` with the mean included).
     pub clearance_over_d_rsi: f64,
     /// Support totals.
     #[serde(flatten)]
     pub total: TypeStats,
-    /// r.m.s. of the fluctuating displacement at the support node.
+    /// r.m.s. displacement at the support node with the mean included,
+    /// `sqrt(mean(u^2))` per direction and `sqrt(mean(u_y^2 + u_z^2))` (m).
     pub rms_displacement_m: Rms3,
-    /// Mean displacement `[y, z]` at the support node (m).
-    pub mean_displacement_m: [f64; 2],
+    /// Standard deviation of the displacement at the support node (mean
+    /// removed), per direction and `sqrt(var_y + var_z)` (m).
+    pub std_displacement_m: Rms3,
+    /// Mean displacement at the support node (m).
+    pub mean_displacement_m: Yz,
     /// Dominant peak of the lift displacement PSD (Hz).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub psd_peak_hz: Option<f64>,
@@ -1038,9 +1041,9 @@ fn summarise(
             );
             by_type.insert(ty.as_str().to_string(), ts);
         }
-        let d_rsi = linear.rms_displacement_m[i][2];
+        let d_rsi = linear.rms_displacement_m[i].resultant;
         let clearance = support_clearance(&s.geometry);
-        let rms = acc.rms_displacement();
+        let disp = acc.displacement();
         // PSD of the support displacement
         let seg = welch_segment(acc.psd_y.len(), nl.psd_dt);
         let (freq, py) = excitation::welch_psd(&acc.psd_y, nl.psd_dt, seg);
@@ -1060,6 +1063,7 @@ fn summarise(
             model: if finite { "finite_width" } else { "point" },
             clearance_m: clearance,
             d_rsi_m: d_rsi,
+            d_rsi_fluctuating_m: linear.std_displacement_m[i].resultant,
             clearance_over_d_rsi: ratio(clearance, d_rsi),
             dimensionless: Dimensionless {
                 clearance: ratio(clearance, d_rsi),
@@ -1073,12 +1077,9 @@ fn summarise(
                 by_type: dim_types,
             },
             total,
-            rms_displacement_m: Rms3 {
-                y: rms[0],
-                z: rms[1],
-                resultant: rms[2],
-            },
-            mean_displacement_m: acc.mean_displacement(),
+            rms_displacement_m: disp.rms(),
+            std_displacement_m: disp.std(),
+            mean_displacement_m: disp.mean(),
             psd_peak_hz: peak,
             by_type,
         });

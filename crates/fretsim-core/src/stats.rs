@@ -15,9 +15,12 @@
 //! - segment contact: mean contact length over segment-contact time, and the
 //!   r.m.s. contact pressure of HWD05 Eq. (34),
 //!   `P_imp = sqrt(mean((F/b)^2))` over the whole record (N/m);
-//! - r.m.s. displacement at the support node: of the fluctuating part (mean
-//!   removed; the mean, e.g. the static drag deflection, is reported apart),
-//!   per direction and resultant `sqrt(var_y + var_z)`.
+//! - displacement at the support node, per direction and resultant: the
+//!   r.m.s. with the mean included, `sqrt(mean(u_y^2 + u_z^2))` for the
+//!   resultant (the literal r.m.s., HWD05's definition of `d_rsi`); the
+//!   standard deviation (mean removed), `sqrt(var_y + var_z)`; and the mean
+//!   (e.g. the static drag deflection). The three satisfy
+//!   `rms^2 = mean^2 + std^2` per direction.
 //!
 //! Everything is split by contact type (point, segment, edge); the support
 //! totals sum the types.
@@ -130,11 +133,7 @@ pub struct SupportAccumulator {
     pub total: ForceAccumulator,
     /// Per contact type, indexed by [`ContactType::index`].
     pub by_type: [ForceAccumulator; 3],
-    samples: u64,
-    sum_y: f64,
-    sum_z: f64,
-    sum_y2: f64,
-    sum_z2: f64,
+    displacement: DisplacementSums,
     /// Decimated lift and drag displacement at the support node, for the PSD.
     pub psd_y: Vec<f64>,
     /// See `psd_y`.
@@ -152,11 +151,7 @@ impl SupportAccumulator {
         SupportAccumulator {
             total: ForceAccumulator::default(),
             by_type: [ForceAccumulator::default(); 3],
-            samples: 0,
-            sum_y: 0.0,
-            sum_z: 0.0,
-            sum_y2: 0.0,
-            sum_z2: 0.0,
+            displacement: DisplacementSums::default(),
             psd_y: Vec::with_capacity(capacity),
             psd_z: Vec::with_capacity(capacity),
             decimation: decimation.max(1),
@@ -191,11 +186,7 @@ impl SupportAccumulator {
             self.by_type[k].add(f[k], w[k], pf[k], len[k]);
         }
         self.total.add(f.iter().sum(), w.iter().sum(), pf.iter().sum(), 0.0);
-        self.samples += 1;
-        self.sum_y += y;
-        self.sum_z += z;
-        self.sum_y2 += y * y;
-        self.sum_z2 += z * z;
+        self.displacement.add(y, z);
         self.acc_y += y;
         self.acc_z += z;
         self.block += 1;
@@ -209,23 +200,142 @@ impl SupportAccumulator {
         }
     }
 
-    /// r.m.s. of the fluctuating displacement (mean removed) `[y, z,
-    /// resultant]` (m).
-    pub fn rms_displacement(&self) -> [f64; 3] {
-        let n = self.samples.max(1) as f64;
-        let y = (self.sum_y2 / n - (self.sum_y / n).powi(2)).max(0.0);
-        let z = (self.sum_z2 / n - (self.sum_z / n).powi(2)).max(0.0);
-        [y.sqrt(), z.sqrt(), (y + z).sqrt()]
-    }
-
-    /// Mean displacement `[y, z]` (m).
-    pub fn mean_displacement(&self) -> [f64; 2] {
-        let n = self.samples.max(1) as f64;
-        [self.sum_y / n, self.sum_z / n]
+    /// Statistics of the support-node displacement over the samples taken.
+    pub fn displacement(&self) -> &DisplacementSums {
+        &self.displacement
     }
 
     /// Number of samples taken.
     pub fn samples(&self) -> u64 {
+        self.displacement.samples()
+    }
+}
+
+/// A lateral displacement statistic at a point, per direction and
+/// resultant (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Rms3 {
+    /// Lift direction (m).
+    pub y: f64,
+    /// Drag direction (m).
+    pub z: f64,
+    /// Resultant (m).
+    pub resultant: f64,
+}
+
+/// A lateral vector, lift and drag components (m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Yz {
+    /// Lift direction (m).
+    pub y: f64,
+    /// Drag direction (m).
+    pub z: f64,
+}
+
+/// Running sums of a lateral displacement `(u_y, u_z)`, one sample per
+/// step, and the statistics of the record they describe.
+///
+/// The mean square is summed as it is; the variance from the deviations
+/// from the first sample, so that a large mean (the static drag deflection,
+/// about 9 times the dynamic response in the paper's set-up, or a tube at
+/// rest under a static load) does not cancel the digits of the
+/// fluctuation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DisplacementSums {
+    samples: u64,
+    /// The first sample, from which the deviations are summed.
+    shift: [f64; 2],
+    sum_dev: [f64; 2],
+    sum_dev_sq: [f64; 2],
+    sum_sq: [f64; 2],
+}
+
+impl DisplacementSums {
+    /// Add one sample.
+    #[inline]
+    pub fn add(&mut self, y: f64, z: f64) {
+        if self.samples == 0 {
+            self.shift = [y, z];
+        }
+        self.samples += 1;
+        for (k, u) in [y, z].into_iter().enumerate() {
+            let d = u - self.shift[k];
+            self.sum_dev[k] += d;
+            self.sum_dev_sq[k] += d * d;
+            self.sum_sq[k] += u * u;
+        }
+    }
+
+    /// Number of samples.
+    pub fn samples(&self) -> u64 {
         self.samples
+    }
+
+    fn n(&self) -> f64 {
+        self.samples.max(1) as f64
+    }
+
+    /// Mean `(u_y, u_z)` (m).
+    pub fn mean(&self) -> Yz {
+        let n = self.n();
+        Yz {
+            y: self.shift[0] + self.sum_dev[0] / n,
+            z: self.shift[1] + self.sum_dev[1] / n,
+        }
+    }
+
+    /// r.m.s. with the mean included: `sqrt(mean(u_y^2))`,
+    /// `sqrt(mean(u_z^2))` and the resultant `sqrt(mean(u_y^2 + u_z^2))`
+    /// (m); at the support of the linear support-inactive run the resultant
+    /// is HWD05's `d_rsi`.
+    pub fn rms(&self) -> Rms3 {
+        let n = self.n();
+        let (y, z) = (self.sum_sq[0] / n, self.sum_sq[1] / n);
+        Rms3 {
+            y: y.sqrt(),
+            z: z.sqrt(),
+            resultant: (y + z).sqrt(),
+        }
+    }
+
+    /// Standard deviation (mean removed) per direction and the resultant
+    /// `sqrt(var_y + var_z)` (m): the r.m.s. of the fluctuating part.
+    pub fn std(&self) -> Rms3 {
+        let n = self.n();
+        let var = |k: usize| ((self.sum_dev_sq[k] - self.sum_dev[k] * self.sum_dev[k] / n) / n).max(0.0);
+        let (y, z) = (var(0), var(1));
+        Rms3 {
+            y: y.sqrt(),
+            z: z.sqrt(),
+            resultant: (y + z).sqrt(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn displacement_statistics_of_a_sine_on_a_large_mean() {
+        // u_y = m + a sin, u_z = -m: rms^2 = m^2 + a^2/2 in y, std = a/sqrt(2)
+        let (m, a, n) = (9.0e-5, 1.0e-5, 4000);
+        let mut s = DisplacementSums::default();
+        for i in 0..n {
+            let ph = std::f64::consts::TAU * i as f64 / n as f64;
+            s.add(m + a * ph.sin(), -m);
+        }
+        let (rms, std, mean) = (s.rms(), s.std(), s.mean());
+        let rel = |x: f64, y: f64| (x - y).abs() / y;
+        // round-off of sums of n = 4000 values: below n eps = 4.4e-13
+        let e = [
+            rel(rms.y, (m * m + a * a / 2.0).sqrt()),
+            rel(rms.resultant, (2.0 * m * m + a * a / 2.0).sqrt()),
+            rel(std.y, a / 2f64.sqrt()),
+        ];
+        assert!(e.iter().all(|e| *e < 4.4e-13), "{e:?}: {rms:?} {std:?}");
+        assert_eq!(std.z, 0.0);
+        assert!(rel(mean.y, m) < 1e-14 && mean.z == -m);
+        assert_eq!(s.samples(), n as u64);
     }
 }

@@ -23,11 +23,19 @@ fn cantilever(model: ContactModel, clearance_ratio: f64, duration_s: f64, seed: 
     case
 }
 
-/// Set every bar's clearance to `ratio` times d_rsi of the support.
+/// Set every bar's clearance to `ratio` times d_rsi of the support. These
+/// tests follow the trends HWD05 reports against its dimensionless
+/// clearance, so they mean the paper's d_rsi: the r.m.s. resultant support
+/// displacement of the linear support-inactive run with the mean included. Without static drag (the flat-bar pair
+/// normal to the lift) the mean is that of a zero-mean response over a
+/// finite record, and d_rsi exceeds its fluctuating value by 3e-6 to
+/// 3.4e-5 relative (seeds 11-14); in the paper's lattice the static drag
+/// deflects the tube about 9 times its dynamic response, and d_rsi is 8.8
+/// to 11.4 times the fluctuating value.
 fn set_clearance_ratio(case: &mut Case, ratio: f64) {
     let prep = simulation::prepare(case).unwrap();
     let forcing = simulation::forcing_records(case, &prep).unwrap();
-    let d_rsi = simulation::linear_run(case, &prep, &forcing).rms_displacement_m[0][2];
+    let d_rsi = simulation::linear_run(case, &prep, &forcing).rms_displacement_m[0].resultant;
     if let SupportGeometry::Bars(bars) = &mut case.supports[0].geometry {
         for b in bars {
             b.clearance_m = ratio * d_rsi;
@@ -79,6 +87,9 @@ fn narrow_support_approaches_the_single_point_model() {
 /// The paper's set-up of the cantilever: a rhomboid lattice (bar normals
 /// at 30, 150, 210 and 330 degrees) with the static drag of Cd = 1
 /// pressing the tube onto the two downstream bars, C/d_rsi = 0.2, 1.5 s.
+/// At this clearance, above the segment-to-edge switch of HWD05 Fig. 8,
+/// the finite-width support holds the tube at its edge all the time
+/// (contact ratio 1, no segment contact).
 fn paper_lattice(model: ContactModel, seed: u64) -> Case {
     let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
     let bars = [30.0f64, 150.0, 210.0, 330.0]
@@ -114,17 +125,19 @@ fn segment_plus_edge_force_is_close_to_the_single_point_force() {
     // tube impacts both bars and edge contact occurs. The impacting response
     // scatters by 10-20 % between seeds of short records, so the comparison
     // is of the mean over four seeds of 3 s (per seed the finite-width
-    // force is 6-17 % above the point one, 10 % on average). In the paper's
-    // lattice with static drag (see `paper_lattice`) the tube rests on the
-    // downstream bars, segment contact only, and the two models agree
-    // within 2.5 %.
+    // force is -10 to +28 % of the point one, +7.2 % on average with the
+    // paper's edge law, -3 to +23 %, +6.8 % with the distributed law; a
+    // relative change of the clearances by 3e-5 moved these means from
+    // +10 % and +15.4 %). In the paper's lattice with static drag (see
+    // `paper_lattice`) the tube rests on the downstream bars at the support
+    // edge, and the two models agree within 1 % (0.8 to 0.9 % over seeds
+    // 11-14).
     //
     // With the paper's edge law (edge spring K = 1e6 N/m, as the point
     // model's) the mean is within 15 %. The default distributed law has no
     // edge spring: at the edge the gap stiffness over the penetrating part
     // of the extent acts instead, stiffer than the edge spring as soon as
-    // the penetrating length exceeds K / K_g = 5 mm, and the mean over the
-    // same seeds is 15.4 % above the point model: within 20 %.
+    // the penetrating length exceeds K / K_g = 5 mm: within 20 %.
     for (law, bound) in [(EdgeContact::Hwd05, 0.15), (EdgeContact::Distributed, 0.20)] {
         segment_plus_edge_against_point(law, bound);
     }
@@ -178,10 +191,12 @@ fn zero_clearance_gives_segment_contact_only() {
 #[test]
 fn gap_stiffness_has_a_weak_effect_on_the_impact_force() {
     // the paper's set-up with the edge spring at its default; HWD05 report
-    // +3.7 % for K_g 1e8 -> 5e8 N/m^2 (measured here: +4.3 to +5.2 % over
-    // four seeds). A flat-bar pair without static drag is an
-    // impact-dominated regime where the r.m.s. force grows with stiffness
-    // (+2 to +30 % between seeds there).
+    // +3.7 % for K_g 1e8 -> 5e8 N/m^2 (measured here: +0.16 to +0.20 % over
+    // seeds 11-14: the tube rests on the support edge, and the r.m.s. force
+    // is the static reaction to the drag, its mean within 1e-4, which does
+    // not depend on the stiffness). A flat-bar pair without static drag is
+    // an impact-dominated regime where the r.m.s. force grows with
+    // stiffness (+2 to +30 % between seeds there).
     for seed in [11, 12] {
         let f = |kg: f64| {
             run(&paper_lattice(width(0.015, kg), seed)).supports[0]

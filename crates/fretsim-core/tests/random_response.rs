@@ -54,14 +54,19 @@ fn linear_rms_response_matches_modal_random_vibration() {
     let forcing = simulation::forcing_records(&case, &prep).unwrap();
     let lin = simulation::linear_run(&case, &prep, &forcing);
     let expected = modal_rms(&prep, node, &spectrum, &case);
-    let got = lin.rms_displacement_m[0][0];
+    // the modal result is the variance of the zero-mean response: compare
+    // the standard deviation (mean removed) of the record
+    let got = lin.std_displacement_m[0].y;
     let rel = (got - expected).abs() / expected;
     eprintln!(
         "rms lift at the support: {got:.4e} m, modal result {expected:.4e} m ({:.2} %)",
         rel * 100.0
     );
     assert!(rel < 0.05, "time domain {got:e} vs modal {expected:e}");
-    assert!(lin.rms_displacement_m[0][1] == 0.0, "no drag forcing, no drag response");
+    assert!(
+        lin.rms_displacement_m[0].z == 0.0 && lin.std_displacement_m[0].z == 0.0,
+        "no drag forcing, no drag response"
+    );
 }
 
 #[test]

@@ -291,6 +291,7 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
         "name",
         "x_m",
         "d_rsi_m",
+        "d_rsi_fluctuating_m",
         "clearance_over_d_rsi",
         "rms_impact_force_N",
         "rms_impact_force_in_contact_N",
@@ -301,6 +302,8 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
         "mean_contact_duration_s",
         "normal_work_rate_W",
         "rms_displacement_m",
+        "std_displacement_m",
+        "mean_displacement_m",
         "psd_peak_hz",
         "by_type",
     ] {

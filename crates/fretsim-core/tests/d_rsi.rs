@@ -1,0 +1,209 @@
+//! `d_rsi` as HWD05 define it, the r.m.s. resultant displacement at the
+//! support of the linear support-inactive tube with the mean included,
+//! `sqrt(mean(u_y^2 + u_z^2))`, against independent results.
+
+use fretsim_core::canonical::{self, HWD05_CANTILEVER_SUPPORT_NODE as NODE};
+use fretsim_core::case::{Case, ContactModel, ForceHistory, ForcingSource};
+use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
+
+/// Static drag of the paper's air flow with Cd = 1: 0.5 rho U^2 D (N/m).
+fn paper_static_drag() -> f64 {
+    let f = canonical::hwd05_flow();
+    0.5 * f.density_kg_per_m3 * f.velocity_m_per_s.powi(2) * f.diameter_m
+}
+
+/// Deflection of a cantilever of length `l` clamped at x = 0 under a
+/// uniform line load `q` (N/m), at `x`: q x^2 (6 l^2 - 4 l x + x^2) / (24 E I);
+/// at the tip q l^4 / (8 E I).
+fn cantilever_deflection(q: f64, x: f64, l: f64, ei: f64) -> f64 {
+    q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * ei)
+}
+
+/// The HWD05 cantilever with point supports at nodes 15, 29 and 30 (the
+/// tip), clearances far out of reach, 12 modes per plane.
+fn cantilever_with_probes(duration_s: f64, seed: u64) -> Case {
+    let supports = [15, NODE, 30]
+        .iter()
+        .map(|&n| {
+            let mut s = canonical::support(n, canonical::flat_bar_pair(1.0), ContactModel::Point);
+            s.name = format!("node{n}");
+            s
+        })
+        .collect();
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), supports, 12, duration_s, seed);
+    case.solver.transient_s = 0.1 * duration_s;
+    case
+}
+
+fn run(case: &Case) -> SimulationResult {
+    simulation::run(case, RunOptions::default(), &mut NoObserver).unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn d_rsi_of_a_static_load_is_the_static_deflection() {
+    // static drag only: the tube rests in its static deflection, so d_rsi
+    // (mean included) is |deflection| at the support and its fluctuating
+    // part is zero; the reference is the beam's closed form (the
+    // 30-element Hermite mesh is exact at the nodes for a uniform load, so
+    // the difference is the truncation to 12 modes per plane)
+    let q = paper_static_drag();
+    let mut case = cantilever_with_probes(0.2, 1);
+    case.excitation.source = ForcingSource::Turbulence {
+        lift: None,
+        drag: None,
+        static_drag_n_per_m: q,
+        max_frequency_hz: None,
+    };
+    let l = case.tube.length_m();
+    let ei = case.tube.youngs_modulus_pa * case.tube.section.second_moment_m4;
+    let r = run(&case);
+    for (s, sup) in r.supports.iter().zip(&case.supports) {
+        let x = case.tube.node_x_m[sup.node];
+        let w = cantilever_deflection(q, x, l, ei);
+        let e = rel(s.d_rsi_m, w);
+        eprintln!(
+            "{}: x = {x:.4} m, d_rsi {:.6e} m, closed form {w:.6e} m ({e:.1e}), fluctuating {:.1e} m",
+            s.name, s.d_rsi_m, s.d_rsi_fluctuating_m
+        );
+        // measured 4e-8 to 3.1e-7 (modal truncation)
+        assert!(e < 1e-6, "{}: d_rsi {:e} vs static deflection {w:e}", s.name, s.d_rsi_m);
+        assert!(
+            s.d_rsi_fluctuating_m < 1e-9 * w,
+            "{}: fluctuating {:e}",
+            s.name,
+            s.d_rsi_fluctuating_m
+        );
+        assert_eq!(s.clearance_over_d_rsi, s.clearance_m / s.d_rsi_m);
+    }
+    // the tip, q L^4 / (8 E I)
+    let tip = q * l.powi(4) / (8.0 * ei);
+    assert!(
+        rel(r.supports[2].d_rsi_m, tip) < 1e-6,
+        "tip {:e} vs {tip:e}",
+        r.supports[2].d_rsi_m
+    );
+    // the linear run's statistics: the mean is the deflection, along +z
+    let lin = &r.linear_support_inactive;
+    assert_eq!(lin.rms_displacement_m[1].resultant, r.supports[1].d_rsi_m);
+    assert_eq!(lin.std_displacement_m[1].resultant, r.supports[1].d_rsi_fluctuating_m);
+    assert!(rel(lin.mean_displacement_m[1].z, r.supports[1].d_rsi_m) < 1e-12);
+    assert_eq!(lin.mean_displacement_m[1].y, 0.0);
+}
+
+#[test]
+fn d_rsi_of_a_constant_lift_and_drag_history_is_the_resultant_deflection() {
+    // a measured history of constant lift a and drag b per unit length:
+    // the resultant deflection is sqrt(a^2 + b^2) / q times that under q
+    let (a, b) = (0.3, -0.4);
+    let mut case = cantilever_with_probes(0.2, 1);
+    case.excitation.source = ForcingSource::History(ForceHistory {
+        time_s: vec![0.0, 1.0],
+        fy_n_per_m: vec![a, a],
+        fz_n_per_m: vec![b, b],
+    });
+    let l = case.tube.length_m();
+    let ei = case.tube.youngs_modulus_pa * case.tube.section.second_moment_m4;
+    let r = run(&case);
+    for (i, s) in r.supports.iter().enumerate() {
+        let w1 = cantilever_deflection(1.0, case.tube.node_x_m[case.supports[i].node], l, ei);
+        let lin = &r.linear_support_inactive;
+        let (rms, mean) = (lin.rms_displacement_m[i], lin.mean_displacement_m[i]);
+        eprintln!(
+            "{}: rms y {:.6e} z {:.6e} resultant {:.6e} m; closed form {:.6e} {:.6e} {:.6e} m",
+            s.name,
+            rms.y,
+            rms.z,
+            rms.resultant,
+            a.abs() * w1,
+            b.abs() * w1,
+            (a * a + b * b).sqrt() * w1
+        );
+        // the modal truncation of the static load test, 1e-6
+        assert!(rel(rms.y, a.abs() * w1) < 1e-6 && rel(rms.z, b.abs() * w1) < 1e-6);
+        assert!(
+            rel(mean.y, a * w1) < 1e-6 && rel(mean.z, b * w1) < 1e-6,
+            "signs of the mean"
+        );
+        assert!(rel(s.d_rsi_m, (a * a + b * b).sqrt() * w1) < 1e-6);
+    }
+}
+
+#[test]
+fn d_rsi_with_static_drag_adds_the_static_deflection_to_the_turbulent_response() {
+    // the paper's set-up: turbulence in lift and drag plus the static drag
+    // of Cd = 1. The tube is linear, so the response is that to the
+    // turbulence alone plus the static deflection, u = u_t + u_s (the same
+    // seed gives the same turbulence records); hence, per direction,
+    // mean(u^2) = mean(u_t^2) + 2 u_s mean(u_t) + u_s^2, from three
+    // separate runs, and the fluctuating part is that of u_t alone
+    let q = paper_static_drag();
+    let with_drag = |static_drag: f64, turbulence: bool| {
+        let mut case = cantilever_with_probes(2.0, 7);
+        if let ForcingSource::Turbulence {
+            lift,
+            drag,
+            static_drag_n_per_m,
+            ..
+        } = &mut case.excitation.source
+        {
+            *static_drag_n_per_m = static_drag;
+            if !turbulence {
+                *lift = None;
+                *drag = None;
+            }
+        }
+        let prep = simulation::prepare(&case).unwrap();
+        let forcing = simulation::forcing_records(&case, &prep).unwrap();
+        simulation::linear_run(&case, &prep, &forcing)
+    };
+    let all = with_drag(q, true);
+    let turbulence = with_drag(0.0, true);
+    let stat = with_drag(q, false);
+    for i in 0..3 {
+        let (ra, ma, sa) = (
+            all.rms_displacement_m[i],
+            all.mean_displacement_m[i],
+            all.std_displacement_m[i],
+        );
+        let (rt, mt, st) = (
+            turbulence.rms_displacement_m[i],
+            turbulence.mean_displacement_m[i],
+            turbulence.std_displacement_m[i],
+        );
+        let us = stat.mean_displacement_m[i];
+        let msq_y = rt.y * rt.y + 2.0 * us.y * mt.y + us.y * us.y;
+        let msq_z = rt.z * rt.z + 2.0 * us.z * mt.z + us.z * us.z;
+        let expected = (msq_y + msq_z).sqrt();
+        let e = rel(ra.resultant, expected);
+        // the definitions: rms^2 = mean^2 + std^2
+        let pythagoras = rel(ra.resultant.powi(2), ma.y * ma.y + ma.z * ma.z + sa.resultant.powi(2));
+        let e_std = rel(sa.resultant, st.resultant);
+        eprintln!(
+            "support {i}: d_rsi {:.6e} m (superposition {expected:.6e} m, {e:.1e}); fluctuating {:.6e} m (turbulence alone {:.6e} m, {e_std:.1e}); mean {:.4e} m; d_rsi / fluctuating {:.2}; |d^2 - mean^2 - std^2| / d^2 = {pythagoras:.1e}",
+            ra.resultant,
+            sa.resultant,
+            st.resultant,
+            ma.z,
+            ra.resultant / sa.resultant
+        );
+        // round-off: measured below 1e-14, 2.5e-14 and 2e-14
+        assert!(
+            e < 1e-12,
+            "support {i}: d_rsi {:e} vs superposition {expected:e}",
+            ra.resultant
+        );
+        assert!(
+            e_std < 1e-12,
+            "support {i}: fluctuating {:e} vs {:e}",
+            sa.resultant,
+            st.resultant
+        );
+        assert!(pythagoras < 1e-12, "support {i}: {pythagoras:e}");
+        // the static deflection dominates, as in the paper's set-up
+        assert!(ra.resultant > 5.0 * sa.resultant);
+    }
+}

@@ -172,6 +172,7 @@ pub fn turbulence_case(tube: Tube, supports: Vec<Support>, per_plane: usize, dur
             tolerance: 1e-6,
             max_iterations: 50,
             output_stride: 0,
+            psd_peak_band_hz: None,
         },
         seed,
         tube,

@@ -287,4 +287,9 @@ pub struct SolverSettings {
     /// Write every `output_stride`-th step to the time history (0: no time
     /// history).
     pub output_stride: usize,
+    /// Band `(f_lo, f_hi)` (Hz, inclusive) in which `psd_peak_hz`, the
+    /// dominant peak of the support displacement PSD, is sought; `None`:
+    /// from the lowest to the highest retained flexural mode frequency of
+    /// the unconstrained tube.
+    pub psd_peak_band_hz: Option<(f64, f64)>,
 }

@@ -808,13 +808,13 @@ pub fn welch_psd(x: &[f64], dt_s: f64, segment_len: usize) -> (Vec<f64>, Vec<f64
     (freqs, psd)
 }
 
-/// Frequency (Hz) of the largest PSD value among the frequencies
-/// `>= f_min_hz`; `None` if there is none (NaN values are skipped). The
-/// first of equal maxima is returned.
-pub fn psd_peak_frequency(freqs: &[f64], psd: &[f64], f_min_hz: f64) -> Option<f64> {
+/// Frequency (Hz) of the largest PSD value among the frequencies in the
+/// band `[f_lo_hz, f_hi_hz]` (inclusive); `None` if there is none (NaN
+/// values are skipped). The first of equal maxima is returned.
+pub fn psd_peak_frequency(freqs: &[f64], psd: &[f64], f_lo_hz: f64, f_hi_hz: f64) -> Option<f64> {
     let mut best: Option<(f64, f64)> = None;
     for (&f, &p) in freqs.iter().zip(psd) {
-        if f.is_nan() || f < f_min_hz || p.is_nan() {
+        if !(f >= f_lo_hz && f <= f_hi_hz) || p.is_nan() {
             continue;
         }
         match best {
@@ -1266,9 +1266,13 @@ mod tests {
         let (freqs, psd) = welch_psd(&x, dt, 4096);
         let total: f64 = psd.iter().sum::<f64>() * freqs[1];
         assert!(rel(total, a * a / 2.0) < 0.01, "total {total}");
-        let peak = psd_peak_frequency(&freqs, &psd, 1.0).unwrap();
+        let peak = psd_peak_frequency(&freqs, &psd, 1.0, f64::INFINITY).unwrap();
         assert!((peak - f0).abs() <= freqs[1], "peak {peak}");
-        assert_eq!(psd_peak_frequency(&freqs, &psd, 1e9), None);
+        assert_eq!(psd_peak_frequency(&freqs, &psd, 1e9, f64::INFINITY), None);
+        // a band that leaves out the sine: the largest leakage value inside
+        let above = psd_peak_frequency(&freqs, &psd, 60.0, 400.0).unwrap();
+        assert!((60.0..=400.0).contains(&above), "band peak {above}");
+        assert_eq!(psd_peak_frequency(&freqs, &psd, 49.0, 51.0), Some(peak));
         // Short input: one segment of the whole record.
         let (f2, p2) = welch_psd(&x[..1000], dt, 4096);
         assert_eq!(f2.len(), 501);

@@ -137,6 +137,10 @@ pub struct Prepared {
     /// Mean lift and drag force per unit length (N/m): the static part of the
     /// forcing, from which the runs start in static equilibrium.
     pub mean_force_n_per_m: [f64; 2],
+    /// Band `(f_lo, f_hi)` (Hz) of the `psd_peak_hz` search: the case's
+    /// `solver.psd_peak_band_hz`, or from the lowest to the highest retained
+    /// flexural mode frequency (zero-frequency modes left out).
+    pub psd_peak_band_hz: (f64, f64),
     /// Warnings for the user.
     pub warnings: Vec<String>,
 }
@@ -245,6 +249,18 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         }
         ForcingSource::History(_) => nyquist,
     };
+    let psd_peak_band_hz = match case.solver.psd_peak_band_hz {
+        Some((lo, hi)) => {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+                return Err(SimulationError::Setting {
+                    field: "solver.psd_peak_band_hz".into(),
+                    message: format!("[{lo}, {hi}] must be [f_lo, f_hi] with 0 <= f_lo < f_hi, finite"),
+                });
+            }
+            (lo, hi)
+        }
+        None => flexural_band(&basis),
+    };
     if matches!(
         case.modes.flexural,
         FlexuralCount::PerPlane(0) | FlexuralCount::Total(0)
@@ -267,8 +283,28 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         joint_acceptances,
         max_frequency_hz,
         mean_force_n_per_m: mean_force(case),
+        psd_peak_band_hz,
         warnings,
     })
+}
+
+/// From the lowest to the highest frequency of the retained flexural modes
+/// (Hz), rigid-body (zero-frequency) modes left out; `(0, 0)` without any.
+fn flexural_band(basis: &ModalBasis) -> (f64, f64) {
+    let f: Vec<f64> = basis
+        .frequencies_hz
+        .iter()
+        .zip(&basis.planes)
+        .filter(|(f, p)| matches!(p, Plane::Y | Plane::Z) && **f > 0.0)
+        .map(|(f, _)| *f)
+        .collect();
+    let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = f.iter().copied().fold(0.0, f64::max);
+    if lo.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 /// Static (mean) lift and drag per unit length of the forcing (N/m).
@@ -769,9 +805,12 @@ pub struct SupportSummary {
     pub std_displacement_m: Rms3,
     /// Mean displacement at the support node (m).
     pub mean_displacement_m: Yz,
-    /// Dominant peak of the lift displacement PSD (Hz).
+    /// Dominant peak of the lift displacement PSD within
+    /// `psd_peak_band_hz` (Hz); absent when no PSD frequency lies in it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub psd_peak_hz: Option<f64>,
+    /// Band `[f_lo, f_hi]` (Hz) searched for `psd_peak_hz`.
+    pub psd_peak_band_hz: [f64; 2],
     /// Per contact type.
     pub by_type: BTreeMap<String, TypeStats>,
     /// Dimensionless values.
@@ -1019,6 +1058,7 @@ fn summarise(
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
     let mut psd = PsdTable::default();
     let mut supports = Vec::new();
+    let mut band_warning = None;
     for (i, (s, acc)) in case.supports.iter().zip(&nl.acc).enumerate() {
         let total = acc.total.finish(t, false);
         let finite = matches!(s.model, ContactModel::FiniteWidth { .. });
@@ -1048,7 +1088,15 @@ fn summarise(
         let seg = welch_segment(acc.psd_y.len(), nl.psd_dt);
         let (freq, py) = excitation::welch_psd(&acc.psd_y, nl.psd_dt, seg);
         let (_, pz) = excitation::welch_psd(&acc.psd_z, nl.psd_dt, seg);
-        let peak = excitation::psd_peak_frequency(&freq, &py, 1.0);
+        let (f_lo, f_hi) = prep.psd_peak_band_hz;
+        let peak = excitation::psd_peak_frequency(&freq, &py, f_lo, f_hi);
+        if peak.is_none() && i == 0 {
+            band_warning = Some(format!(
+                "no frequency of the support displacement PSD (0 to {:.1} Hz, step {:.3} Hz) lies in the psd_peak_hz band [{f_lo}, {f_hi}] Hz: no psd_peak_hz; set solver.psd_peak_band_hz",
+                freq.last().copied().unwrap_or(0.0),
+                freq.get(1).copied().unwrap_or(0.0)
+            ));
+        }
         if psd.frequency_hz.is_empty() {
             psd.frequency_hz = freq;
         }
@@ -1081,10 +1129,12 @@ fn summarise(
             std_displacement_m: disp.std(),
             mean_displacement_m: disp.mean(),
             psd_peak_hz: peak,
+            psd_peak_band_hz: [f_lo, f_hi],
             by_type,
         });
     }
     let mut warnings = prep.warnings.clone();
+    warnings.extend(band_warning);
     // passivity: contact and friction can only take energy out of the tube
     let input_w = nl.energy.input_power_w;
     let floor = 0.01 * input_w.abs();

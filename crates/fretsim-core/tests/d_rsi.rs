@@ -1,6 +1,7 @@
 //! `d_rsi` as HWD05 define it, the r.m.s. resultant displacement at the
 //! support of the linear support-inactive tube with the mean included,
-//! `sqrt(mean(u_y^2 + u_z^2))`, against independent results.
+//! `sqrt(mean(u_y^2 + u_z^2))`, against independent results; the band of
+//! the `psd_peak_hz` search.
 
 use fretsim_core::canonical::{self, HWD05_CANTILEVER_SUPPORT_NODE as NODE};
 use fretsim_core::case::{Case, ContactModel, ForceHistory, ForcingSource};
@@ -205,5 +206,64 @@ fn d_rsi_with_static_drag_adds_the_static_deflection_to_the_turbulent_response()
         assert!(pythagoras < 1e-12, "support {i}: {pythagoras:e}");
         // the static deflection dominates, as in the paper's set-up
         assert!(ra.resultant > 5.0 * sa.resultant);
+    }
+}
+
+#[test]
+fn psd_peak_is_taken_within_the_flexural_band_or_the_given_one() {
+    // lift turbulence, no contact (clearances far out of reach), 6 modes
+    // per plane: the support displacement PSD peaks at the first mode,
+    // 27.8 Hz; within [100, 400] Hz at the second, 174.3 Hz
+    let mut case = canonical::turbulence_case(
+        canonical::hwd05_cantilever(),
+        vec![canonical::support(
+            NODE,
+            canonical::flat_bar_pair(1.0),
+            ContactModel::Point,
+        )],
+        6,
+        6.0,
+        5,
+    );
+    case.solver.transient_s = 1.0;
+    let (basis, _) = simulation::modes_of(&case, None).unwrap();
+    let f = &basis.frequencies_hz;
+    let (lo, hi) = (
+        f.iter().copied().fold(f64::INFINITY, f64::min),
+        f.iter().copied().fold(0.0, f64::max),
+    );
+    let r = run(&case);
+    let s = &r.supports[0];
+    let df = r.psd.frequency_hz[1];
+    let peak = s.psd_peak_hz.unwrap();
+    eprintln!(
+        "default band {:?} Hz (modes {lo:.3} to {hi:.3} Hz): peak {peak:.3} Hz (PSD step {df:.3} Hz)",
+        s.psd_peak_band_hz
+    );
+    assert_eq!(s.psd_peak_band_hz, [lo, hi]);
+    assert!((peak - 27.8).abs() <= 2.0 * df, "default band peak {peak} Hz");
+    case.solver.psd_peak_band_hz = Some((100.0, 400.0));
+    let r = run(&case);
+    let s = &r.supports[0];
+    let peak = s.psd_peak_hz.unwrap();
+    eprintln!("band [100, 400] Hz: peak {peak:.3} Hz");
+    assert_eq!(s.psd_peak_band_hz, [100.0, 400.0]);
+    assert!((peak - 174.3).abs() <= 2.0 * df, "band peak {peak} Hz");
+    // a band beyond the PSD: no peak, and a warning says why
+    case.solver.psd_peak_band_hz = Some((1.0e5, 2.0e5));
+    let r = run(&case);
+    assert_eq!(r.supports[0].psd_peak_hz, None);
+    assert!(
+        r.warnings.iter().any(|w| w.contains("psd_peak_hz band")),
+        "{:?}",
+        r.warnings
+    );
+    case.solver.psd_peak_band_hz = Some((400.0, 100.0));
+    match simulation::prepare(&case) {
+        Err(e) => assert_eq!(
+            e.to_string(),
+            "solver.psd_peak_band_hz: [400, 100] must be [f_lo, f_hi] with 0 <= f_lo < f_hi, finite"
+        ),
+        Ok(_) => panic!("reversed band accepted"),
     }
 }

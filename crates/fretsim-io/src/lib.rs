@@ -127,7 +127,8 @@ pub enum CaseError {
 /// `drag_coefficient`), every optional key with a default is written out,
 /// and CSV file names are made absolute so the resolved case can be parsed
 /// from anywhere. Keys whose absence means "the solver decides"
-/// (`solver.dt_s`, `excitation.max_frequency_hz`) stay absent.
+/// (`solver.dt_s`, `excitation.max_frequency_hz`,
+/// `solver.psd_peak_band_hz`) stay absent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct ResolvedCase {

@@ -324,4 +324,8 @@ pub struct SolverSpec {
     /// Time-history stride; default 0 (none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output_stride: Option<usize>,
+    /// Band `[f_lo, f_hi]` (Hz) of the `psd_peak_hz` search; absent: from
+    /// the lowest to the highest retained flexural mode frequency.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub psd_peak_band_hz: Option<[f64; 2]>,
 }

@@ -1399,6 +1399,19 @@ fn solver(s: &SolverSpec) -> Result<(SolverSettings, SolverSpec), CaseError> {
         return Err(invalid("solver.max_iterations", max_iterations.show(), "must be >= 1"));
     }
     let output_stride = s.output_stride.unwrap_or(0);
+    let psd_peak_band_hz = match s.psd_peak_band_hz {
+        Some(b @ [lo, hi]) => {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+                return Err(invalid(
+                    "solver.psd_peak_band_hz",
+                    b.show(),
+                    "must be [f_lo, f_hi] with 0 <= f_lo < f_hi (Hz), finite",
+                ));
+            }
+            Some((lo, hi))
+        }
+        None => None,
+    };
     let settings = SolverSettings {
         duration_s: duration,
         transient_s: transient,
@@ -1406,6 +1419,7 @@ fn solver(s: &SolverSpec) -> Result<(SolverSettings, SolverSpec), CaseError> {
         tolerance,
         max_iterations,
         output_stride,
+        psd_peak_band_hz,
     };
     let r = SolverSpec {
         duration_s: duration,
@@ -1414,6 +1428,7 @@ fn solver(s: &SolverSpec) -> Result<(SolverSettings, SolverSpec), CaseError> {
         tolerance: Some(tolerance),
         max_iterations: Some(max_iterations),
         output_stride: Some(output_stride),
+        psd_peak_band_hz: s.psd_peak_band_hz,
     };
     Ok((settings, r))
 }

@@ -150,6 +150,26 @@ const CASES: &[Bad] = &[
         expect: Exact("invalid supports[0].clearance_m = 0.0001: not used by geometry = \"lattice\": give each [[supports.bars]] its normal_angle_deg and clearance_m"),
     },
     Bad {
+        name: "psd peak band reversed",
+        edits: &[("max_iterations = 50", "max_iterations = 50\npsd_peak_band_hz = [400.0, 100.0]")],
+        expect: Exact("invalid solver.psd_peak_band_hz = [400, 100]: must be [f_lo, f_hi] with 0 <= f_lo < f_hi (Hz), finite"),
+    },
+    Bad {
+        name: "psd peak band below zero",
+        edits: &[("max_iterations = 50", "max_iterations = 50\npsd_peak_band_hz = [-1.0, 100.0]")],
+        expect: Exact("invalid solver.psd_peak_band_hz = [-1, 100]: must be [f_lo, f_hi] with 0 <= f_lo < f_hi (Hz), finite"),
+    },
+    Bad {
+        name: "psd peak band infinite",
+        edits: &[("max_iterations = 50", "max_iterations = 50\npsd_peak_band_hz = [10.0, inf]")],
+        expect: Exact("invalid solver.psd_peak_band_hz = [10, inf]: must be [f_lo, f_hi] with 0 <= f_lo < f_hi (Hz), finite"),
+    },
+    Bad {
+        name: "psd peak band of one value",
+        edits: &[("max_iterations = 50", "max_iterations = 50\npsd_peak_band_hz = [10.0]")],
+        expect: Contains(&["base.toml: TOML parse error", "psd_peak_band_hz = [10.0]", "invalid length 1"]),
+    },
+    Bad {
         name: "unknown geometry name",
         edits: &[("geometry = \"drilled_hole\"", "geometry = \"round_hole\"")],
         expect: Exact("invalid supports[1].geometry = \"round_hole\": must be one of \"drilled_hole\", \"flat_bar_pair\", \"lattice\""),

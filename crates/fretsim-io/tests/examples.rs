@@ -226,6 +226,7 @@ psd_n2_per_m2_per_hz = 0.01
 [solver]
 duration_s = 2
 output_stride = 10
+psd_peak_band_hz = [5, 300]
 "#;
 
 #[test]
@@ -263,6 +264,7 @@ fn alternatives_validate_and_round_trip() {
             damping_n_s_per_m: 5.0
         }
     );
+    assert_eq!(c.solver.psd_peak_band_hz, Some((5.0, 300.0)));
     assert_eq!(c.solver.transient_s, 0.2);
     assert_eq!(c.excitation.span_m, (0.2, 0.5));
     assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);

@@ -184,6 +184,14 @@ fn malformed_cases_exit_with_code_2_and_name_the_field() {
             set_line(&b, "density_kg_per_m3", "density_kg_per_m3 = -1.0"),
             "excitation.density_kg_per_m3",
         ),
+        (
+            "reversed psd peak band",
+            b.replace(
+                "transient_s = 0.5",
+                "transient_s = 0.5\npsd_peak_band_hz = [400.0, 100.0]",
+            ),
+            "solver.psd_peak_band_hz",
+        ),
     ];
     assert!(cases.len() >= 20);
     for (what, text, needle) in &cases {
@@ -305,6 +313,7 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
         "std_displacement_m",
         "mean_displacement_m",
         "psd_peak_hz",
+        "psd_peak_band_hz",
         "by_type",
     ] {
         assert!(s.get(key).is_some(), "support lacks {key}");

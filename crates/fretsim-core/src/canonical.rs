@@ -131,6 +131,7 @@ pub fn support(node: usize, geometry: SupportGeometry, model: ContactModel) -> S
         name: "support".into(),
         node,
         geometry,
+        clearance_over_d_rsi: Vec::new(),
         model,
         contact_stiffness_n_per_m: 1e6,
         damping_alpha_s_per_m: 0.0,

@@ -65,6 +65,15 @@ pub struct Support {
     pub node: usize,
     /// Geometry: which surfaces the tube may touch, with their clearances.
     pub geometry: SupportGeometry,
+    /// Clearances given in units of `d_rsi` (HWD05's dimensionless
+    /// clearance `C_r/d_rsi`), one entry per clearance of `geometry` in
+    /// [`SupportGeometry::clearance_m`] order, `None` where the clearance is
+    /// given in metres; empty when every clearance is in metres. A run
+    /// resolves each to `ratio * d_rsi` of this support, from the linear
+    /// support-inactive run under the case's forcing, before the nonlinear
+    /// run, whatever the metres in `geometry` say
+    /// ([`crate::simulation::resolve_clearances`] fills them in ahead).
+    pub clearance_over_d_rsi: Vec<Option<f64>>,
     /// Contact model: single point at the node, or finite width.
     pub model: ContactModel,
     /// Concentrated contact stiffness K (N/m): the point model and the edge
@@ -101,6 +110,27 @@ pub enum SupportGeometry {
     /// Any set of flat bars (a flat-bar pair is two bars with opposite
     /// normals; lattice bars any number, each with its own clearance).
     Bars(Vec<Bar>),
+}
+
+impl SupportGeometry {
+    /// The clearances (m): the hole's, or one per bar in order.
+    pub fn clearance_m(&self) -> Vec<f64> {
+        match self {
+            SupportGeometry::DrilledHole { clearance_m } => vec![*clearance_m],
+            SupportGeometry::Bars(b) => b.iter().map(|b| b.clearance_m).collect(),
+        }
+    }
+
+    /// Set clearance `k` of [`Self::clearance_m`] (m); `false` if there is
+    /// none of that index.
+    pub fn set_clearance_m(&mut self, k: usize, clearance_m: f64) -> bool {
+        match self {
+            SupportGeometry::DrilledHole { clearance_m: c } if k == 0 => *c = clearance_m,
+            SupportGeometry::Bars(b) if k < b.len() => b[k].clearance_m = clearance_m,
+            _ => return false,
+        }
+        true
+    }
 }
 
 /// Contact model of a support.

@@ -10,13 +10,15 @@
 //! 3. the linear run with supports inactive under the same forcing, giving
 //!    `d_rsi` at each support (the normalising displacement of HWD05 Sect. 3:
 //!    the r.m.s. resultant displacement `sqrt(mean(u_y^2 + u_z^2))`, mean
-//!    included);
+//!    included), which also resolves the clearances given in units of
+//!    `d_rsi` ([`resolve_clearances`]);
 //! 4. the nonlinear run with the supports, statistics accumulated while
 //!    stepping, observers called at the output stride.
 //!
 //! With two threads allowed, the lift and drag records of step 2 are
 //! synthesised at the same time, and steps 3 and 4 run side by side; the
-//! numbers do not depend on the thread count.
+//! numbers do not depend on the thread count. A case with a clearance in
+//! units of `d_rsi` runs step 3 before step 4, which needs the clearance.
 
 use crate::case::{Case, ContactModel, Damping, EdgeContact, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
 use crate::contact::{ContactType, SupportContact};
@@ -665,6 +667,73 @@ pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> Lin
     lin.finish(prep.dt_s)
 }
 
+/// Whether some clearance of the case is given in units of `d_rsi`
+/// ([`Support::clearance_over_d_rsi`](crate::case::Support::clearance_over_d_rsi)).
+/// Checks that each support's list has one entry per clearance (or none).
+pub fn has_clearance_ratios(case: &Case) -> Result<bool, SimulationError> {
+    let mut any = false;
+    for (i, s) in case.supports.iter().enumerate() {
+        let r = &s.clearance_over_d_rsi;
+        let n = s.geometry.clearance_m().len();
+        if !r.is_empty() && r.len() != n {
+            return Err(SimulationError::Setting {
+                field: format!("supports[{i}].clearance_over_d_rsi"),
+                message: format!(
+                    "{} entries for the {n} clearance(s) of support {:?}: give one per clearance (None where it is in metres) or none",
+                    r.len(),
+                    s.name
+                ),
+            });
+        }
+        any |= r.iter().any(Option::is_some);
+    }
+    Ok(any)
+}
+
+/// Set every clearance given in units of `d_rsi` to `ratio * d_rsi_m[i]`
+/// (m), `d_rsi_m[i]` the `d_rsi` of support `i` ([`LinearRun::d_rsi_m`]).
+/// The ratios stay in the case, so the result is the same whenever the
+/// case is resolved again with the same `d_rsi`.
+pub fn apply_clearance_ratios(case: &mut Case, d_rsi_m: &[f64]) -> Result<(), SimulationError> {
+    has_clearance_ratios(case)?;
+    for (i, s) in case.supports.iter_mut().enumerate() {
+        let ratios = s.clearance_over_d_rsi.clone();
+        for (k, r) in ratios.iter().enumerate() {
+            let Some(r) = r else { continue };
+            let d = d_rsi_m.get(i).copied().unwrap_or(f64::NAN);
+            if !(d.is_finite() && d > 0.0) {
+                return Err(SimulationError::Setting {
+                    field: format!("supports[{i}].clearance_over_d_rsi"),
+                    message: format!(
+                        "d_rsi of support {:?} is {d} m (no forcing moves its node): a clearance in units of d_rsi is undefined; give it in metres",
+                        s.name
+                    ),
+                });
+            }
+            s.geometry.set_clearance_m(k, r * d);
+        }
+    }
+    Ok(())
+}
+
+/// Resolve the clearances given in units of `d_rsi` to metres: runs the
+/// linear support-inactive tube under the case's forcing ([`prepare`],
+/// [`forcing_records`], [`linear_run`]) when some clearance needs it, and
+/// applies [`apply_clearance_ratios`]. Returns `d_rsi` of each support
+/// (m), or `None` (nothing run) when every clearance is in metres.
+/// [`run`] resolves the same way from its own linear run, to the same
+/// numbers.
+pub fn resolve_clearances(case: &mut Case) -> Result<Option<Vec<f64>>, SimulationError> {
+    if !has_clearance_ratios(case)? {
+        return Ok(None);
+    }
+    let prep = prepare(case)?;
+    let forcing = forcing_records(case, &prep)?;
+    let d_rsi = linear_run(case, &prep, &forcing).d_rsi_m();
+    apply_clearance_ratios(case, &d_rsi)?;
+    Ok(Some(d_rsi))
+}
+
 /// Solver figures of a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct SolverSummary {
@@ -1019,6 +1088,14 @@ pub fn run(
 ) -> Result<SimulationResult, SimulationError> {
     let prep = prepare(case)?;
     let forcing = forcing_records_with(case, &prep, options.threads)?;
+    if has_clearance_ratios(case)? {
+        // the clearances follow from d_rsi: the linear run goes first
+        let linear = linear_run(case, &prep, &forcing);
+        let mut resolved = case.clone();
+        apply_clearance_ratios(&mut resolved, &linear.d_rsi_m())?;
+        let nl = nonlinear_run(&resolved, &prep, &forcing, observer, None)?;
+        return summarise(&resolved, &prep, &forcing, linear, nl);
+    }
     let (linear, nonlinear) = if options.threads > 1 {
         std::thread::scope(|s| {
             let h = s.spawn(|| linear_run(case, &prep, &forcing));

@@ -1,11 +1,11 @@
 //! `d_rsi` as HWD05 define it, the r.m.s. resultant displacement at the
 //! support of the linear support-inactive tube with the mean included,
-//! `sqrt(mean(u_y^2 + u_z^2))`, against independent results; the band of
-//! the `psd_peak_hz` search.
+//! `sqrt(mean(u_y^2 + u_z^2))`, against independent results; clearances
+//! given in units of `d_rsi`; the band of the `psd_peak_hz` search.
 
 use fretsim_core::canonical::{self, HWD05_CANTILEVER_SUPPORT_NODE as NODE};
-use fretsim_core::case::{Case, ContactModel, ForceHistory, ForcingSource};
-use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
+use fretsim_core::case::{Bar, Case, ContactModel, ForceHistory, ForcingSource, SupportGeometry};
+use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationError, SimulationResult};
 
 /// Static drag of the paper's air flow with Cd = 1: 0.5 rho U^2 D (N/m).
 fn paper_static_drag() -> f64 {
@@ -207,6 +207,92 @@ fn d_rsi_with_static_drag_adds_the_static_deflection_to_the_turbulent_response()
         // the static deflection dominates, as in the paper's set-up
         assert!(ra.resultant > 5.0 * sa.resultant);
     }
+}
+
+/// The paper's rhomboid lattice (normals at 30, 150, 210, 330 degrees) at
+/// the cantilever's support node, point model, the static drag of Cd = 1;
+/// the two upstream bars' clearances in units of d_rsi, the two downstream
+/// ones in metres.
+fn lattice_case(ratio: f64) -> Case {
+    let bars = [30.0f64, 150.0, 210.0, 330.0]
+        .iter()
+        .map(|a| Bar {
+            normal_angle_rad: a.to_radians(),
+            clearance_m: 5e-5,
+        })
+        .collect();
+    let sup = canonical::support(NODE, SupportGeometry::Bars(bars), ContactModel::Point);
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, 1.0, 3);
+    case.solver.transient_s = 0.2;
+    if let ForcingSource::Turbulence {
+        static_drag_n_per_m, ..
+    } = &mut case.excitation.source
+    {
+        *static_drag_n_per_m = paper_static_drag();
+    }
+    case.supports[0].clearance_over_d_rsi = vec![Some(ratio), Some(ratio), None, None];
+    case
+}
+
+#[test]
+fn clearance_over_d_rsi_resolves_to_ratio_times_d_rsi_and_runs_as_the_metres() {
+    let ratio = 0.2;
+    let given = lattice_case(ratio);
+    let mut resolved = given.clone();
+    let d = simulation::resolve_clearances(&mut resolved).unwrap().unwrap();
+    let c = resolved.supports[0].geometry.clearance_m();
+    eprintln!("d_rsi {:.6e} m: clearances {c:?} m", d[0]);
+    assert_eq!(c, vec![ratio * d[0], ratio * d[0], 5e-5, 5e-5]);
+    // the metres alone: the same case without the ratios
+    let mut metres = resolved.clone();
+    metres.supports[0].clearance_over_d_rsi.clear();
+    assert!(
+        simulation::resolve_clearances(&mut metres).unwrap().is_none(),
+        "nothing to resolve"
+    );
+    let a = run(&given);
+    let b = run(&metres);
+    let two = simulation::run(&given, RunOptions { threads: 2 }, &mut NoObserver).unwrap();
+    let (sa, sb) = (&a.supports[0], &b.supports[0]);
+    eprintln!(
+        "ratio {ratio}: d_rsi {:.6e} m, clearance {:.6e} m, C/d_rsi {}, F_rms {:.6e} N, contact ratio {:.4}; metres: F_rms {:.6e} N",
+        sa.d_rsi_m, sa.clearance_m, sa.clearance_over_d_rsi, sa.total.rms_impact_force_n, sa.total.contact_ratio,
+        sb.total.rms_impact_force_n
+    );
+    assert_eq!(sa.d_rsi_m, d[0], "the run resolves with the d_rsi it reports");
+    assert_eq!(sa.clearance_m, ratio * sa.d_rsi_m);
+    assert!(rel(sa.clearance_over_d_rsi, ratio) < 1e-15);
+    assert!(sa.total.contact_ratio > 0.0, "the tube rests on the downstream bars");
+    assert_eq!(sa.total, sb.total, "ratio and metres give different results");
+    assert_eq!(sa.by_type, sb.by_type);
+    assert_eq!(sa.d_rsi_m, sb.d_rsi_m);
+    assert_eq!(two.supports[0].total, sa.total, "threads change the numbers");
+    assert_eq!(a.energy.input_power_w, b.energy.input_power_w);
+}
+
+#[test]
+fn clearance_over_d_rsi_needs_a_moving_support_and_one_ratio_per_clearance() {
+    // a support on the clamped node never moves: d_rsi = 0
+    let mut case = lattice_case(0.2);
+    case.supports[0].node = 0;
+    case.solver.duration_s = 0.05;
+    match simulation::resolve_clearances(&mut case) {
+        Err(e @ SimulationError::Setting { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.starts_with("supports[0].clearance_over_d_rsi: d_rsi of support \"support\" is 0 m"),
+                "{m}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut case = lattice_case(0.2);
+    case.supports[0].clearance_over_d_rsi.pop();
+    let e = simulation::run(&case, RunOptions::default(), &mut NoObserver).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "supports[0].clearance_over_d_rsi: 3 entries for the 4 clearance(s) of support \"support\": give one per clearance (None where it is in metres) or none"
+    );
 }
 
 #[test]

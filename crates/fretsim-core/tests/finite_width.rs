@@ -23,24 +23,19 @@ fn cantilever(model: ContactModel, clearance_ratio: f64, duration_s: f64, seed: 
     case
 }
 
-/// Set every bar's clearance to `ratio` times d_rsi of the support. These
-/// tests follow the trends HWD05 reports against its dimensionless
-/// clearance, so they mean the paper's d_rsi: the r.m.s. resultant support
-/// displacement of the linear support-inactive run with the mean included. Without static drag (the flat-bar pair
+/// Give every bar's clearance as `ratio` times d_rsi of the support; the
+/// run resolves it to metres. These tests follow the trends HWD05 reports
+/// against its dimensionless clearance, so they mean the paper's d_rsi: the
+/// r.m.s. resultant support displacement of the linear support-inactive
+/// run with the mean included. Without static drag (the flat-bar pair
 /// normal to the lift) the mean is that of a zero-mean response over a
 /// finite record, and d_rsi exceeds its fluctuating value by 3e-6 to
 /// 3.4e-5 relative (seeds 11-14); in the paper's lattice the static drag
 /// deflects the tube about 9 times its dynamic response, and d_rsi is 8.8
 /// to 11.4 times the fluctuating value.
 fn set_clearance_ratio(case: &mut Case, ratio: f64) {
-    let prep = simulation::prepare(case).unwrap();
-    let forcing = simulation::forcing_records(case, &prep).unwrap();
-    let d_rsi = simulation::linear_run(case, &prep, &forcing).rms_displacement_m[0].resultant;
-    if let SupportGeometry::Bars(bars) = &mut case.supports[0].geometry {
-        for b in bars {
-            b.clearance_m = ratio * d_rsi;
-        }
-    }
+    let n = case.supports[0].geometry.clearance_m().len();
+    case.supports[0].clearance_over_d_rsi = vec![Some(ratio); n];
 }
 
 fn width(w: f64, kg: f64) -> ContactModel {

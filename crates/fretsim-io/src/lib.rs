@@ -128,7 +128,9 @@ pub enum CaseError {
 /// and CSV file names are made absolute so the resolved case can be parsed
 /// from anywhere. Keys whose absence means "the solver decides"
 /// (`solver.dt_s`, `excitation.max_frequency_hz`,
-/// `solver.psd_peak_band_hz`) stay absent.
+/// `solver.psd_peak_band_hz`) stay absent. A clearance given as
+/// `clearance_over_d_rsi` stays so: its metres depend on a run
+/// ([`ResolvedCase::with_resolved_clearances`] records them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct ResolvedCase {
@@ -148,6 +150,29 @@ impl ResolvedCase {
     /// The resolved case as a JSON value (for `summary.json`).
     pub fn to_json_value(&self) -> serde_json::Value {
         serde_json::to_value(&self.spec).expect("a resolved case serialises to JSON")
+    }
+
+    /// This resolved case recording, beside every `clearance_over_d_rsi`,
+    /// the clearance it resolved to as `clearance_m` (m), taken from
+    /// `case`: this case validated, with its clearances resolved
+    /// ([`fretsim_core::simulation::resolve_clearances`] or
+    /// [`fretsim_core::simulation::apply_clearance_ratios`]). `summary.json`
+    /// embeds this record; since it gives both keys of one clearance, it is
+    /// not a case file to run again as it is (keep one of the two).
+    pub fn with_resolved_clearances(&self, case: &Case) -> ResolvedCase {
+        let mut r = self.clone();
+        for (spec, sup) in r.spec.supports.iter_mut().zip(&case.supports) {
+            let metres = sup.geometry.clearance_m();
+            if spec.clearance_over_d_rsi.is_some() {
+                spec.clearance_m = metres.first().copied();
+            }
+            for (bar, m) in spec.bars.iter_mut().flatten().zip(&metres) {
+                if bar.clearance_over_d_rsi.is_some() {
+                    bar.clearance_m = Some(*m);
+                }
+            }
+        }
+        r
     }
 }
 

@@ -146,9 +146,15 @@ pub struct SupportSpec {
     pub x_m: Option<f64>,
     /// `"drilled_hole"`, `"flat_bar_pair"` or `"lattice"`.
     pub geometry: String,
-    /// Radial clearance (m): `drilled_hole` and `flat_bar_pair`.
+    /// Radial clearance (m): `drilled_hole` and `flat_bar_pair`; or give
+    /// `clearance_over_d_rsi`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clearance_m: Option<f64>,
+    /// Radial clearance in units of `d_rsi` (HWD05's `C_r/d_rsi`), resolved
+    /// by the linear support-inactive run: `drilled_hole` and
+    /// `flat_bar_pair`, instead of `clearance_m`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance_over_d_rsi: Option<f64>,
     /// `flat_bar_pair`: normal of the first bar from +y toward +z (deg);
     /// default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -186,8 +192,13 @@ pub struct SupportSpec {
 pub struct BarSpec {
     /// Outward normal angle from +y toward +z (deg).
     pub normal_angle_deg: f64,
-    /// Clearance along the normal (m).
-    pub clearance_m: f64,
+    /// Clearance along the normal (m); or give `clearance_over_d_rsi`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance_m: Option<f64>,
+    /// Clearance along the normal in units of the support's `d_rsi`,
+    /// instead of `clearance_m`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance_over_d_rsi: Option<f64>,
 }
 
 /// `[supports.friction]`: friction law and its parameters.

@@ -213,10 +213,14 @@ impl Show for [f64; 2] {
 }
 impl Show for BarSpec {
     fn show(&self) -> String {
-        format!(
-            "{{ normal_angle_deg = {}, clearance_m = {} }}",
-            self.normal_angle_deg, self.clearance_m
-        )
+        let mut s = format!("{{ normal_angle_deg = {}", self.normal_angle_deg);
+        if let Some(c) = self.clearance_m {
+            s.push_str(&format!(", clearance_m = {c}"));
+        }
+        if let Some(r) = self.clearance_over_d_rsi {
+            s.push_str(&format!(", clearance_over_d_rsi = {r}"));
+        }
+        s + " }"
     }
 }
 impl Show for SpectrumSpec {
@@ -321,6 +325,30 @@ fn one_of(alternatives: &[(&str, Option<String>)], choices: &str) -> Result<Opti
         }
     }
     Ok(first)
+}
+
+/// A clearance given as exactly one of `metres_f` (m) or `ratio_f` (in
+/// units of `d_rsi`, resolved by the run): the metres (0 until resolved
+/// when the ratio is given) and the ratio. `context` says why it is
+/// required.
+fn clearance(
+    metres_f: &str,
+    metres: Option<f64>,
+    ratio_f: &str,
+    ratio: Option<f64>,
+    context: &str,
+) -> Result<(f64, Option<f64>), CaseError> {
+    match one_of(
+        &[(metres_f, metres.map(|v| v.show())), (ratio_f, ratio.map(|v| v.show()))],
+        &format!("{metres_f} or {ratio_f}"),
+    )? {
+        Some(0) => Ok((num(metres_f, metres.unwrap_or_default(), Range::NonNegative)?, None)),
+        Some(_) => Ok((0.0, Some(num(ratio_f, ratio.unwrap_or_default(), Range::NonNegative)?))),
+        None => Err(missing(
+            metres_f,
+            format!("{context}: give {metres_f} (m) or {ratio_f} (in units of d_rsi)"),
+        )),
+    }
 }
 
 /// Reject a key that does not apply in this context.
@@ -743,19 +771,26 @@ impl Ctx<'_> {
 
         let geometry_f = format!("{p}.geometry");
         let clearance_f = format!("{p}.clearance_m");
+        let ratio_f = format!("{p}.clearance_over_d_rsi");
+        let mut ratios: Vec<Option<f64>> = Vec::new();
         let angle_f = format!("{p}.normal_angle_deg");
         let bars_f = format!("{p}.bars");
         let geometry = match choice(&geometry_f, &s.geometry, &["drilled_hole", "flat_bar_pair", "lattice"])? {
             g @ ("drilled_hole" | "flat_bar_pair") => {
                 unused(bars_f, &s.bars, "only for geometry = \"lattice\"")?;
-                let c = s
-                    .clearance_m
-                    .ok_or_else(|| missing(&clearance_f, format!("required for geometry = {g:?}")))?;
-                let c = num(&clearance_f, c, Range::NonNegative)?;
+                let (c, ratio) = clearance(
+                    &clearance_f,
+                    s.clearance_m,
+                    &ratio_f,
+                    s.clearance_over_d_rsi,
+                    &format!("required for geometry = {g:?}"),
+                )?;
                 if g == "drilled_hole" {
                     unused(angle_f, &s.normal_angle_deg, "only for geometry = \"flat_bar_pair\"")?;
+                    ratios = vec![ratio];
                     SupportGeometry::DrilledHole { clearance_m: c }
                 } else {
+                    ratios = vec![ratio; 2];
                     let a = num_or(&angle_f, s.normal_angle_deg, 0.0, Range::Finite)?;
                     r.normal_angle_deg = Some(a);
                     let a = a.to_radians();
@@ -772,8 +807,9 @@ impl Ctx<'_> {
                 }
             }
             _ => {
-                let why = "not used by geometry = \"lattice\": give each [[supports.bars]] its normal_angle_deg and clearance_m";
+                let why = "not used by geometry = \"lattice\": give each [[supports.bars]] its normal_angle_deg and clearance_m (or clearance_over_d_rsi)";
                 unused(clearance_f, &s.clearance_m, why)?;
+                unused(ratio_f, &s.clearance_over_d_rsi, why)?;
                 unused(angle_f, &s.normal_angle_deg, why)?;
                 let bars = s
                     .bars
@@ -789,7 +825,14 @@ impl Ctx<'_> {
                         b.normal_angle_deg,
                         Range::Finite,
                     )?;
-                    let c = num(&format!("{bars_f}[{k}].clearance_m"), b.clearance_m, Range::NonNegative)?;
+                    let (c, ratio) = clearance(
+                        &format!("{bars_f}[{k}].clearance_m"),
+                        b.clearance_m,
+                        &format!("{bars_f}[{k}].clearance_over_d_rsi"),
+                        b.clearance_over_d_rsi,
+                        "required for each bar",
+                    )?;
+                    ratios.push(ratio);
                     out.push(Bar {
                         normal_angle_rad: a.to_radians(),
                         clearance_m: c,
@@ -894,6 +937,12 @@ impl Ctx<'_> {
                 name,
                 node,
                 geometry,
+                // empty when every clearance is in metres
+                clearance_over_d_rsi: if ratios.iter().any(Option::is_some) {
+                    ratios
+                } else {
+                    Vec::new()
+                },
                 model,
                 contact_stiffness_n_per_m: k,
                 damping_alpha_s_per_m: alpha,

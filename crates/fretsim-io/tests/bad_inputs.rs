@@ -147,7 +147,52 @@ const CASES: &[Bad] = &[
     Bad {
         name: "clearance_m with lattice",
         edits: &[("geometry = \"flat_bar_pair\"", "geometry = \"lattice\"")],
-        expect: Exact("invalid supports[0].clearance_m = 0.0001: not used by geometry = \"lattice\": give each [[supports.bars]] its normal_angle_deg and clearance_m"),
+        expect: Exact("invalid supports[0].clearance_m = 0.0001: not used by geometry = \"lattice\": give each [[supports.bars]] its normal_angle_deg and clearance_m (or clearance_over_d_rsi)"),
+    },
+    Bad {
+        name: "clearance_m and clearance_over_d_rsi",
+        edits: &[("clearance_m = 1.0e-4", "clearance_m = 1.0e-4\nclearance_over_d_rsi = 0.2")],
+        expect: Exact("invalid supports[0].clearance_over_d_rsi = 0.2: conflicts with supports[0].clearance_m: give only one of supports[0].clearance_m or supports[0].clearance_over_d_rsi"),
+    },
+    Bad {
+        name: "drilled hole with clearance_m and clearance_over_d_rsi",
+        edits: &[("clearance_m = 2.0e-4", "clearance_over_d_rsi = 0.5\nclearance_m = 2.0e-4")],
+        expect: Exact("invalid supports[1].clearance_over_d_rsi = 0.5: conflicts with supports[1].clearance_m: give only one of supports[1].clearance_m or supports[1].clearance_over_d_rsi"),
+    },
+    Bad {
+        name: "neither clearance_m nor clearance_over_d_rsi",
+        edits: &[(TIP_POINT, "node = 29\ngeometry = \"flat_bar_pair\"\nmodel = \"point\"")],
+        expect: Exact("missing supports[0].clearance_m: required for geometry = \"flat_bar_pair\": give supports[0].clearance_m (m) or supports[0].clearance_over_d_rsi (in units of d_rsi)"),
+    },
+    Bad {
+        name: "negative clearance_over_d_rsi",
+        edits: &[("clearance_m = 1.0e-4", "clearance_over_d_rsi = -0.2")],
+        expect: Exact("invalid supports[0].clearance_over_d_rsi = -0.2: must be >= 0"),
+    },
+    Bad {
+        name: "clearance_over_d_rsi nan",
+        edits: &[("clearance_m = 2.0e-4", "clearance_over_d_rsi = nan")],
+        expect: Exact("invalid supports[1].clearance_over_d_rsi = NaN: must be a finite number >= 0"),
+    },
+    Bad {
+        name: "clearance_over_d_rsi of a lattice support",
+        edits: &[(TIP_POINT, "node = 29\ngeometry = \"lattice\"\nclearance_over_d_rsi = 0.2\nmodel = \"point\"\nbars = [{ normal_angle_deg = 30.0, clearance_over_d_rsi = 0.2 }]")],
+        expect: Exact("invalid supports[0].clearance_over_d_rsi = 0.2: not used by geometry = \"lattice\": give each [[supports.bars]] its normal_angle_deg and clearance_m (or clearance_over_d_rsi)"),
+    },
+    Bad {
+        name: "bar with clearance_m and clearance_over_d_rsi",
+        edits: &[(TIP_POINT, "node = 29\ngeometry = \"lattice\"\nmodel = \"point\"\nbars = [{ normal_angle_deg = 30.0, clearance_m = 1e-5, clearance_over_d_rsi = 0.2 }]")],
+        expect: Exact("invalid supports[0].bars[0].clearance_over_d_rsi = 0.2: conflicts with supports[0].bars[0].clearance_m: give only one of supports[0].bars[0].clearance_m or supports[0].bars[0].clearance_over_d_rsi"),
+    },
+    Bad {
+        name: "bar with neither clearance",
+        edits: &[(TIP_POINT, "node = 29\ngeometry = \"lattice\"\nmodel = \"point\"\nbars = [{ normal_angle_deg = 30.0, clearance_m = 1e-5 }, { normal_angle_deg = 150.0 }]")],
+        expect: Exact("missing supports[0].bars[1].clearance_m: required for each bar: give supports[0].bars[1].clearance_m (m) or supports[0].bars[1].clearance_over_d_rsi (in units of d_rsi)"),
+    },
+    Bad {
+        name: "bar with a negative clearance_over_d_rsi",
+        edits: &[(TIP_POINT, "node = 29\ngeometry = \"lattice\"\nmodel = \"point\"\nbars = [{ normal_angle_deg = 30.0, clearance_over_d_rsi = 0.2 }, { normal_angle_deg = 150.0, clearance_over_d_rsi = -1.0 }]")],
+        expect: Exact("invalid supports[0].bars[1].clearance_over_d_rsi = -1: must be >= 0"),
     },
     Bad {
         name: "psd peak band reversed",

@@ -192,7 +192,7 @@ normal_angle_deg = 150.0
 clearance_m = 1e-4
 [[supports.bars]]
 normal_angle_deg = 270.0
-clearance_m = 2e-4
+clearance_over_d_rsi = 0.3
 [supports.friction]
 model = "force_balance"
 mu = 0.15
@@ -264,6 +264,8 @@ fn alternatives_validate_and_round_trip() {
             damping_n_s_per_m: 5.0
         }
     );
+    assert_eq!(c.supports[0].clearance_over_d_rsi, vec![None, None, Some(0.3)]);
+    assert!(c.supports[1].clearance_over_d_rsi.is_empty(), "all in metres");
     assert_eq!(c.solver.psd_peak_band_hz, Some((5.0, 300.0)));
     assert_eq!(c.solver.transient_s, 0.2);
     assert_eq!(c.excitation.span_m, (0.2, 0.5));
@@ -335,4 +337,54 @@ fn documented_examples_are_valid() {
     assert_eq!(loaded.case.supports.len(), 2);
     assert_eq!(loaded.case.supports[1].node, 15);
     assert_round_trip(&loaded);
+}
+
+#[test]
+fn clearance_over_d_rsi_stays_in_the_resolved_case_and_the_record_adds_the_metres() {
+    // the tip's flat-bar pair in units of d_rsi
+    let text = common::BASE.replace("clearance_m = 1.0e-4", "clearance_over_d_rsi = 0.25");
+    let loaded = parse_case(&text, Path::new("."), "base.toml").unwrap();
+    assert_eq!(loaded.case.supports[0].clearance_over_d_rsi, vec![Some(0.25); 2]);
+    assert!(loaded.case.supports[1].clearance_over_d_rsi.is_empty());
+    let spec = &loaded.resolved.spec.supports[0];
+    assert_eq!((spec.clearance_m, spec.clearance_over_d_rsi), (None, Some(0.25)));
+    assert_round_trip(&loaded);
+    // resolved with d_rsi = 4e-5 m (tip) and 3e-5 m (mid, in metres)
+    let mut case = loaded.case.clone();
+    fretsim_core::simulation::apply_clearance_ratios(&mut case, &[4e-5, 3e-5]).unwrap();
+    assert_eq!(case.supports[0].geometry.clearance_m(), vec![0.25 * 4e-5; 2]);
+    assert_eq!(case.supports[1].geometry.clearance_m(), vec![2e-4]);
+    let record = loaded.resolved.with_resolved_clearances(&case);
+    let tip = &record.spec.supports[0];
+    assert_eq!(
+        (tip.clearance_m, tip.clearance_over_d_rsi),
+        (Some(0.25 * 4e-5), Some(0.25))
+    );
+    assert_eq!(record.spec.supports[1], loaded.resolved.spec.supports[1]);
+    let json = record.to_json_value();
+    assert_eq!(json["supports"][0]["clearance_m"], 1e-5);
+    assert_eq!(json["supports"][0]["clearance_over_d_rsi"], 0.25);
+    // the record gives both keys: not a case file as it is
+    let e = parse_case(&record.to_toml(), Path::new("."), "record.toml").unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("invalid supports[0].clearance_over_d_rsi = 0.25: conflicts with supports[0].clearance_m"),
+        "{e}"
+    );
+
+    // lattice bars: each in its own unit
+    let loaded = parse_case(ALTERNATIVES, Path::new("."), "alternatives.toml").unwrap();
+    let mut case = loaded.case.clone();
+    fretsim_core::simulation::apply_clearance_ratios(&mut case, &[2e-5, 1e-5]).unwrap();
+    assert_eq!(case.supports[0].geometry.clearance_m(), vec![1e-4, 1e-4, 0.3 * 2e-5]);
+    let bars = loaded.resolved.with_resolved_clearances(&case).spec.supports[0]
+        .bars
+        .clone()
+        .unwrap();
+    assert_eq!(bars[0].clearance_m, Some(1e-4));
+    assert_eq!(bars[0].clearance_over_d_rsi, None);
+    assert_eq!(
+        (bars[2].clearance_m, bars[2].clearance_over_d_rsi),
+        (Some(0.3 * 2e-5), Some(0.3))
+    );
 }

@@ -51,7 +51,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Validate a case file and print it with every default filled in (TOML).
+    /// Validate a case file and print it with every default filled in (TOML). When a clearance is given as clearance_over_d_rsi, also run the linear support-inactive tube and print d_rsi and the clearances in metres (as TOML comments).
     Check {
         /// Case file (TOML, see docs/case-format.md).
         case: PathBuf,
@@ -131,7 +131,44 @@ fn load(path: &Path) -> Result<fretsim_io::LoadedCase> {
 fn check(path: &Path) -> Result<()> {
     let loaded = load(path)?;
     out!("{}", loaded.resolved.to_toml());
+    let mut case = loaded.case.clone();
+    let Some(d_rsi) = simulation::resolve_clearances(&mut case).context("resolving clearance_over_d_rsi")? else {
+        return Ok(());
+    };
+    // as comments, so that the output stays a case file
+    outln!("# clearance_over_d_rsi resolved by the linear support-inactive run (d_rsi: r.m.s. resultant displacement at the support, mean included):");
+    for line in resolved_clearance_lines(&loaded.resolved.with_resolved_clearances(&case), &d_rsi) {
+        outln!("# {line}");
+    }
     Ok(())
+}
+
+/// For each support with a clearance given in units of d_rsi: its d_rsi,
+/// then each such clearance with the metres it resolved to, from the
+/// record of [`fretsim_io::ResolvedCase::with_resolved_clearances`].
+fn resolved_clearance_lines(record: &fretsim_io::ResolvedCase, d_rsi: &[f64]) -> Vec<String> {
+    let mut lines = Vec::new();
+    for (i, s) in record.spec.supports.iter().enumerate() {
+        let mut given = Vec::new();
+        if let (Some(q), Some(m)) = (s.clearance_over_d_rsi, s.clearance_m) {
+            given.push(format!(
+                "supports[{i}].clearance_over_d_rsi = {q} -> clearance_m = {m:e}"
+            ));
+        }
+        for (k, b) in s.bars.iter().flatten().enumerate() {
+            if let (Some(q), Some(m)) = (b.clearance_over_d_rsi, b.clearance_m) {
+                given.push(format!(
+                    "supports[{i}].bars[{k}].clearance_over_d_rsi = {q} -> clearance_m = {m:e}"
+                ));
+            }
+        }
+        if !given.is_empty() {
+            let name = s.name.as_deref().unwrap_or_default();
+            lines.push(format!("supports[{i}] ({name:?}): d_rsi = {:e} m", d_rsi[i]));
+            lines.extend(given);
+        }
+    }
+    lines
 }
 
 fn modes(path: &Path, supports: Option<SupportsAs>, json: bool, shapes: Option<&Path>) -> Result<()> {
@@ -266,7 +303,14 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool) -> Result<()> {
         }
     };
     result.solver.wall_s = wall;
-    let case_json = loaded.resolved.to_json_value();
+    // the resolved case records the metres of every clearance given in
+    // units of d_rsi, from the d_rsi the run resolved them with
+    let mut resolved = case.clone();
+    if let Err(e) = simulation::apply_clearance_ratios(&mut resolved, &result.linear_support_inactive.d_rsi_m()) {
+        writer.finish(false)?;
+        return Err(e.into());
+    }
+    let case_json = loaded.resolved.with_resolved_clearances(&resolved).to_json_value();
     let doc = match output::summary_json(&result, case.seed, case_json, &path.display().to_string()) {
         Ok(d) => d,
         Err(e) => {

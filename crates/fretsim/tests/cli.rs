@@ -185,6 +185,21 @@ fn malformed_cases_exit_with_code_2_and_name_the_field() {
             "excitation.density_kg_per_m3",
         ),
         (
+            "clearance in metres and in units of d_rsi",
+            set_line(&b, "clearance_m", "clearance_m = 2e-6\nclearance_over_d_rsi = 0.2"),
+            "invalid supports[0].clearance_over_d_rsi = 0.2: conflicts with supports[0].clearance_m",
+        ),
+        (
+            "no clearance",
+            set_line(&b, "clearance_m", ""),
+            "missing supports[0].clearance_m",
+        ),
+        (
+            "negative clearance_over_d_rsi",
+            set_line(&b, "clearance_m", "clearance_over_d_rsi = -0.2"),
+            "invalid supports[0].clearance_over_d_rsi = -0.2: must be >= 0",
+        ),
+        (
             "reversed psd peak band",
             b.replace(
                 "transient_s = 0.5",
@@ -345,4 +360,62 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
         a["supports"][0]["rms_displacement_m"],
         d["supports"][0]["rms_displacement_m"]
     );
+}
+
+/// The number after `key` in `text` (up to the next blank or end).
+fn number_after(text: &str, key: &str) -> f64 {
+    let i = text.find(key).unwrap_or_else(|| panic!("no {key} in\n{text}")) + key.len();
+    text[i..].split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn clearance_over_d_rsi_is_resolved_by_check_and_run_as_the_metres() {
+    let dir = scratch("ratio");
+    let text = set_line(
+        &std::fs::read_to_string(short_case(&dir)).unwrap(),
+        "clearance_m",
+        "clearance_over_d_rsi = 0.2",
+    );
+    let case = dir.join("ratio.toml");
+    std::fs::write(&case, &text).unwrap();
+    // check prints d_rsi and the clearance in metres, as TOML comments
+    let o = Command::new(exe()).arg("check").arg(&case).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed = String::from_utf8(o.stdout).unwrap();
+    let d_rsi = number_after(&printed, "# supports[0] (\"tip\"): d_rsi = ");
+    let metres = number_after(&printed, "# supports[0].clearance_over_d_rsi = 0.2 -> clearance_m = ");
+    eprintln!("check: d_rsi {d_rsi:e} m, clearance {metres:e} m");
+    assert_eq!(metres, 0.2 * d_rsi);
+    assert!(printed.contains("\nclearance_over_d_rsi = 0.2\n"), "{printed}");
+    let again = dir.join("printed.toml");
+    std::fs::write(&again, &printed).unwrap();
+    let o = Command::new(exe()).arg("check").arg(&again).output().unwrap();
+    assert!(
+        o.status.success(),
+        "the printed case is a case file: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // a case in metres prints no d_rsi
+    let o = Command::new(exe()).arg("check").arg(short_case(&dir)).output().unwrap();
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("d_rsi ="));
+    // run: the same d_rsi; the resolved case records both values
+    let a = run_summary(&case, &dir.join("a"), 1);
+    let s = &a["supports"][0];
+    assert_eq!(s["d_rsi_m"].as_f64(), Some(d_rsi));
+    assert_eq!(s["clearance_m"].as_f64(), Some(metres));
+    let c = &a["case"]["supports"][0];
+    assert_eq!(c["clearance_over_d_rsi"].as_f64(), Some(0.2));
+    assert_eq!(c["clearance_m"].as_f64(), Some(metres));
+    // the clearance given in metres: the same results
+    let in_metres = dir.join("metres.toml");
+    std::fs::write(
+        &in_metres,
+        set_line(&text, "clearance_over_d_rsi", &format!("clearance_m = {metres:e}")),
+    )
+    .unwrap();
+    let b = run_summary(&in_metres, &dir.join("b"), 1);
+    assert_eq!(a["supports"], b["supports"], "ratio and metres differ");
+    assert_eq!(a["linear_support_inactive"], b["linear_support_inactive"]);
+    assert_eq!(a["energy"], b["energy"]);
+    assert!(b["case"]["supports"][0].get("clearance_over_d_rsi").is_none());
 }

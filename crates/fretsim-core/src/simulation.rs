@@ -697,20 +697,23 @@ pub fn has_clearance_ratios(case: &Case) -> Result<bool, SimulationError> {
 pub fn apply_clearance_ratios(case: &mut Case, d_rsi_m: &[f64]) -> Result<(), SimulationError> {
     has_clearance_ratios(case)?;
     for (i, s) in case.supports.iter_mut().enumerate() {
-        let ratios = s.clearance_over_d_rsi.clone();
-        for (k, r) in ratios.iter().enumerate() {
-            let Some(r) = r else { continue };
-            let d = d_rsi_m.get(i).copied().unwrap_or(f64::NAN);
-            if !(d.is_finite() && d > 0.0) {
-                return Err(SimulationError::Setting {
-                    field: format!("supports[{i}].clearance_over_d_rsi"),
-                    message: format!(
-                        "d_rsi of support {:?} is {d} m (no forcing moves its node): a clearance in units of d_rsi is undefined; give it in metres",
-                        s.name
-                    ),
-                });
+        if !s.clearance_over_d_rsi.iter().any(Option::is_some) {
+            continue;
+        }
+        let d = d_rsi_m.get(i).copied().unwrap_or(f64::NAN);
+        if !(d.is_finite() && d > 0.0) {
+            return Err(SimulationError::Setting {
+                field: format!("supports[{i}].clearance_over_d_rsi"),
+                message: format!(
+                    "d_rsi of support {:?} is {d} m (no forcing moves its node): a clearance in units of d_rsi is undefined; give it in metres",
+                    s.name
+                ),
+            });
+        }
+        for (k, r) in s.clearance_over_d_rsi.iter().enumerate() {
+            if let Some(r) = r {
+                s.geometry.set_clearance_m(k, r * d);
             }
-            s.geometry.set_clearance_m(k, r * d);
         }
     }
     Ok(())

@@ -8,20 +8,25 @@
 //!    `Q_i(t) = g_y,i f_y(t) + g_z,i f_z(t)` with `g = Phi^T b` and `b` the
 //!    consistent load vector of a unit line load over the forced span;
 //! 3. the linear run with supports inactive under the same forcing, giving
-//!    `d_rsi` at each support (the normalising displacement of HWD05 Sect. 3);
+//!    `d_rsi` at each support (the normalising displacement of HWD05 Sect. 3:
+//!    the r.m.s. resultant displacement `sqrt(mean(u_y^2 + u_z^2))`, mean
+//!    included), which also resolves the clearances given in units of
+//!    `d_rsi` ([`resolve_clearances`]);
 //! 4. the nonlinear run with the supports, statistics accumulated while
 //!    stepping, observers called at the output stride.
 //!
 //! With two threads allowed, the lift and drag records of step 2 are
 //! synthesised at the same time, and steps 3 and 4 run side by side; the
-//! numbers do not depend on the thread count.
+//! numbers do not depend on the thread count. A case with a clearance in
+//! units of `d_rsi` runs step 3 before step 4, which needs the clearance.
 
 use crate::case::{Case, ContactModel, Damping, EdgeContact, FlexuralCount, ForcingSource, Spectrum, SupportGeometry};
 use crate::contact::{ContactType, SupportContact};
 use crate::excitation::{self, ExcitationError};
 use crate::integrator::{Integrator, IterationStats, LinearModal, ModalSystem, State};
 use crate::modal::{self, ModalBasis, ModalError, Plane};
-use crate::stats::{SupportAccumulator, TypeStats};
+use crate::stats::{DisplacementSums, SupportAccumulator, TypeStats};
+pub use crate::stats::{Rms3, Yz};
 use crate::tube::{dof_index, Dof, NodeConstraint};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -134,6 +139,10 @@ pub struct Prepared {
     /// Mean lift and drag force per unit length (N/m): the static part of the
     /// forcing, from which the runs start in static equilibrium.
     pub mean_force_n_per_m: [f64; 2],
+    /// Band `(f_lo, f_hi)` (Hz) of the `psd_peak_hz` search: the case's
+    /// `solver.psd_peak_band_hz`, or from the lowest to the highest retained
+    /// flexural mode frequency (zero-frequency modes left out).
+    pub psd_peak_band_hz: (f64, f64),
     /// Warnings for the user.
     pub warnings: Vec<String>,
 }
@@ -242,6 +251,18 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         }
         ForcingSource::History(_) => nyquist,
     };
+    let psd_peak_band_hz = match case.solver.psd_peak_band_hz {
+        Some((lo, hi)) => {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+                return Err(SimulationError::Setting {
+                    field: "solver.psd_peak_band_hz".into(),
+                    message: format!("[{lo}, {hi}] must be [f_lo, f_hi] with 0 <= f_lo < f_hi, finite"),
+                });
+            }
+            (lo, hi)
+        }
+        None => flexural_band(&basis),
+    };
     if matches!(
         case.modes.flexural,
         FlexuralCount::PerPlane(0) | FlexuralCount::Total(0)
@@ -264,8 +285,28 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         joint_acceptances,
         max_frequency_hz,
         mean_force_n_per_m: mean_force(case),
+        psd_peak_band_hz,
         warnings,
     })
+}
+
+/// From the lowest to the highest frequency of the retained flexural modes
+/// (Hz), rigid-body (zero-frequency) modes left out; `(0, 0)` without any.
+fn flexural_band(basis: &ModalBasis) -> (f64, f64) {
+    let f: Vec<f64> = basis
+        .frequencies_hz
+        .iter()
+        .zip(&basis.planes)
+        .filter(|(f, p)| matches!(p, Plane::Y | Plane::Z) && **f > 0.0)
+        .map(|(f, _)| *f)
+        .collect();
+    let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = f.iter().copied().fold(0.0, f64::max);
+    if lo.is_finite() {
+        (lo, hi)
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 /// Static (mean) lift and drag per unit length of the forcing (N/m).
@@ -434,15 +475,19 @@ pub fn forcing_records_with(case: &Case, prep: &Prepared, threads: usize) -> Res
     }
 }
 
-/// Result of the linear support-inactive run.
+/// Result of the linear support-inactive run, per support node over the
+/// analysed record; per direction `rms^2 = mean^2 + std^2`.
 #[derive(Debug, Clone, Serialize)]
 pub struct LinearRun {
-    /// r.m.s. of the fluctuating displacement (mean removed) `[y, z,
-    /// resultant]` at each support node (m); the resultant is `d_rsi`.
-    pub rms_displacement_m: Vec<[f64; 3]>,
-    /// Mean displacement `[y, z]` at each support node (m): the static drag
-    /// deflection.
-    pub mean_displacement_m: Vec<[f64; 2]>,
+    /// r.m.s. displacement with the mean included (m); the resultant
+    /// `sqrt(mean(u_y^2 + u_z^2))` is HWD05's `d_rsi`.
+    pub rms_displacement_m: Vec<Rms3>,
+    /// Standard deviation of the displacement (mean removed) (m); the
+    /// resultant `sqrt(var_y + var_z)` is the fluctuating part of `d_rsi`.
+    pub std_displacement_m: Vec<Rms3>,
+    /// Mean displacement (m): the static deflection under the mean forcing
+    /// (the static drag).
+    pub mean_displacement_m: Vec<Yz>,
     /// Mean input power over the analysed record (W); tracked for a
     /// measured force history only (it is then W_tur).
     #[serde(rename = "input_power_W", skip_serializing_if = "Option::is_none")]
@@ -450,6 +495,14 @@ pub struct LinearRun {
     /// Mean power dissipated by modal damping (W), with `input_power_w`.
     #[serde(rename = "dissipated_power_W", skip_serializing_if = "Option::is_none")]
     pub dissipated_power_w: Option<f64>,
+}
+
+impl LinearRun {
+    /// `d_rsi` of each support (m): the r.m.s. resultant displacement, mean
+    /// included.
+    pub fn d_rsi_m(&self) -> Vec<f64> {
+        self.rms_displacement_m.iter().map(|r| r.resultant).collect()
+    }
 }
 
 fn modal_system(prep: &Prepared, dofs: &[usize]) -> ModalSystem {
@@ -506,8 +559,8 @@ fn linear_system(case: &Case, prep: &Prepared) -> ModalSystem {
 
 /// Sums of the observed support displacements of the linear run.
 struct LinearStats {
-    /// Per support: sum y, sum z, sum y^2, sum z^2.
-    sums: Vec<[f64; 4]>,
+    /// Per support.
+    sums: Vec<DisplacementSums>,
     count: u64,
     first_analysed: usize,
 }
@@ -519,11 +572,7 @@ impl LinearStats {
         if k > self.first_analysed {
             self.count += 1;
             for (s, u) in self.sums.iter_mut().zip(u.chunks_exact(2)) {
-                let (y, z) = (u[0], u[1]);
-                s[0] += y;
-                s[1] += z;
-                s[2] += y * y;
-                s[3] += z * z;
+                s.add(u[0], u[1]);
             }
         }
     }
@@ -563,7 +612,7 @@ impl LinearTracker {
         LinearTracker {
             lin: None,
             stats: LinearStats {
-                sums: vec![[0.0; 4]; case.supports.len()],
+                sums: vec![DisplacementSums::default(); case.supports.len()],
                 count: 0,
                 first_analysed: prep.first_analysed_step,
             },
@@ -591,18 +640,11 @@ impl LinearTracker {
         let st = &self.stats;
         let n = st.count.max(1) as f64;
         let t = n * dt;
-        let var = |sum: f64, sq: f64| (sq / n - (sum / n).powi(2)).max(0.0);
         let tracked = self.lin.as_ref().filter(|l| l.track_energy);
         LinearRun {
-            rms_displacement_m: st
-                .sums
-                .iter()
-                .map(|s| {
-                    let (vy, vz) = (var(s[0], s[2]), var(s[1], s[3]));
-                    [vy.sqrt(), vz.sqrt(), (vy + vz).sqrt()]
-                })
-                .collect(),
-            mean_displacement_m: st.sums.iter().map(|s| [s[0] / n, s[1] / n]).collect(),
+            rms_displacement_m: st.sums.iter().map(DisplacementSums::rms).collect(),
+            std_displacement_m: st.sums.iter().map(DisplacementSums::std).collect(),
+            mean_displacement_m: st.sums.iter().map(DisplacementSums::mean).collect(),
             input_power_w: tracked.map(|l| l.energy.input_j / t),
             dissipated_power_w: tracked.map(|l| l.energy.modal_damping_j / t),
         }
@@ -615,7 +657,7 @@ fn linear_energy(case: &Case) -> bool {
     matches!(case.excitation.source, ForcingSource::History(_))
 }
 
-/// The linear run with supports inactive: r.m.s. displacement at the
+/// The linear run with supports inactive: displacement statistics at the
 /// support nodes over the analysed record.
 pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> LinearRun {
     let mut lin = LinearTracker::new(case, prep, forcing, linear_energy(case));
@@ -623,6 +665,76 @@ pub fn linear_run(case: &Case, prep: &Prepared, forcing: &ForcingRecords) -> Lin
         lin.step(k, forcing);
     }
     lin.finish(prep.dt_s)
+}
+
+/// Whether some clearance of the case is given in units of `d_rsi`
+/// ([`Support::clearance_over_d_rsi`](crate::case::Support::clearance_over_d_rsi)).
+/// Checks that each support's list has one entry per clearance (or none).
+pub fn has_clearance_ratios(case: &Case) -> Result<bool, SimulationError> {
+    let mut any = false;
+    for (i, s) in case.supports.iter().enumerate() {
+        let r = &s.clearance_over_d_rsi;
+        let n = s.geometry.clearance_m().len();
+        if !r.is_empty() && r.len() != n {
+            return Err(SimulationError::Setting {
+                field: format!("supports[{i}].clearance_over_d_rsi"),
+                message: format!(
+                    "{} entries for the {n} clearance(s) of support {:?}: give one per clearance (None where it is in metres) or none",
+                    r.len(),
+                    s.name
+                ),
+            });
+        }
+        any |= r.iter().any(Option::is_some);
+    }
+    Ok(any)
+}
+
+/// Set every clearance given in units of `d_rsi` to `ratio * d_rsi_m[i]`
+/// (m), `d_rsi_m[i]` the `d_rsi` of support `i` ([`LinearRun::d_rsi_m`]).
+/// The ratios stay in the case, so the result is the same whenever the
+/// case is resolved again with the same `d_rsi`.
+pub fn apply_clearance_ratios(case: &mut Case, d_rsi_m: &[f64]) -> Result<(), SimulationError> {
+    has_clearance_ratios(case)?;
+    for (i, s) in case.supports.iter_mut().enumerate() {
+        if !s.clearance_over_d_rsi.iter().any(Option::is_some) {
+            continue;
+        }
+        let d = d_rsi_m.get(i).copied().unwrap_or(f64::NAN);
+        if !(d.is_finite() && d > 0.0) {
+            return Err(SimulationError::Setting {
+                field: format!("supports[{i}].clearance_over_d_rsi"),
+                message: format!(
+                    "d_rsi of support {:?} is {d} m (no forcing moves its node): a clearance in units of d_rsi is undefined; give it in metres",
+                    s.name
+                ),
+            });
+        }
+        for (k, r) in s.clearance_over_d_rsi.iter().enumerate() {
+            if let Some(r) = r {
+                s.geometry.set_clearance_m(k, r * d);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Resolve the clearances given in units of `d_rsi` to metres: runs the
+/// linear support-inactive tube under the case's forcing ([`prepare`],
+/// [`forcing_records`], [`linear_run`]) when some clearance needs it, and
+/// applies [`apply_clearance_ratios`]. Returns `d_rsi` of each support
+/// (m), or `None` (nothing run) when every clearance is in metres.
+/// [`run`] resolves the same way from its own linear run, to the same
+/// numbers.
+pub fn resolve_clearances(case: &mut Case) -> Result<Option<Vec<f64>>, SimulationError> {
+    if !has_clearance_ratios(case)? {
+        return Ok(None);
+    }
+    let prep = prepare(case)?;
+    let forcing = forcing_records(case, &prep)?;
+    let d_rsi = linear_run(case, &prep, &forcing).d_rsi_m();
+    apply_clearance_ratios(case, &d_rsi)?;
+    Ok(Some(d_rsi))
 }
 
 /// Solver figures of a run.
@@ -698,22 +810,11 @@ pub struct ForcingSummary {
     pub parseval_relative_error: f64,
 }
 
-/// Displacement r.m.s. at a support node.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Rms3 {
-    /// Lift direction (m).
-    pub y: f64,
-    /// Drag direction (m).
-    pub z: f64,
-    /// Resultant (m).
-    pub resultant: f64,
-}
-
 /// Dimensionless results of HWD05 Sect. 3 (normalisations of the physics
 /// notes).
 #[derive(Debug, Clone, Serialize)]
 pub struct Dimensionless {
-    /// C_r / d_rsi.
+    /// C_r / d_rsi (`d_rsi` with the mean included).
     pub clearance: f64,
     /// F_rms / (F_tur L).
     pub rms_impact_force: f64,
@@ -755,20 +856,33 @@ pub struct SupportSummary {
     pub model: &'static str,
     /// Smallest radial clearance (m).
     pub clearance_m: f64,
-    /// r.m.s. resultant displacement at the support, supports inactive (m).
+    /// `d_rsi` (m), HWD05 Sect. 3: the r.m.s. resultant displacement with
+    /// the mean included, `sqrt(mean(u_y^2 + u_z^2))`, at the support node
+    /// of the linear tube with supports inactive under the same forcing.
     pub d_rsi_m: f64,
-    /// C_r / d_rsi.
+    /// The fluctuating part of `d_rsi` (mean removed), `sqrt(var_y +
+    /// var_z)` of the same record (m); the mean of that record is
+    /// `linear_support_inactive.mean_displacement_m`.
+    pub d_rsi_fluctuating_m: f64,
+    /// C_r / d_rsi (`d_rsi` with the mean included).
     pub clearance_over_d_rsi: f64,
     /// Support totals.
     #[serde(flatten)]
     pub total: TypeStats,
-    /// r.m.s. of the fluctuating displacement at the support node.
+    /// r.m.s. displacement at the support node with the mean included,
+    /// `sqrt(mean(u^2))` per direction and `sqrt(mean(u_y^2 + u_z^2))` (m).
     pub rms_displacement_m: Rms3,
-    /// Mean displacement `[y, z]` at the support node (m).
-    pub mean_displacement_m: [f64; 2],
-    /// Dominant peak of the lift displacement PSD (Hz).
+    /// Standard deviation of the displacement at the support node (mean
+    /// removed), per direction and `sqrt(var_y + var_z)` (m).
+    pub std_displacement_m: Rms3,
+    /// Mean displacement at the support node (m).
+    pub mean_displacement_m: Yz,
+    /// Dominant peak of the lift displacement PSD within
+    /// `psd_peak_band_hz` (Hz); absent when no PSD frequency lies in it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub psd_peak_hz: Option<f64>,
+    /// Band `[f_lo, f_hi]` (Hz) searched for `psd_peak_hz`.
+    pub psd_peak_band_hz: [f64; 2],
     /// Per contact type.
     pub by_type: BTreeMap<String, TypeStats>,
     /// Dimensionless values.
@@ -977,6 +1091,14 @@ pub fn run(
 ) -> Result<SimulationResult, SimulationError> {
     let prep = prepare(case)?;
     let forcing = forcing_records_with(case, &prep, options.threads)?;
+    if has_clearance_ratios(case)? {
+        // the clearances follow from d_rsi: the linear run goes first
+        let linear = linear_run(case, &prep, &forcing);
+        let mut resolved = case.clone();
+        apply_clearance_ratios(&mut resolved, &linear.d_rsi_m())?;
+        let nl = nonlinear_run(&resolved, &prep, &forcing, observer, None)?;
+        return summarise(&resolved, &prep, &forcing, linear, nl);
+    }
     let (linear, nonlinear) = if options.threads > 1 {
         std::thread::scope(|s| {
             let h = s.spawn(|| linear_run(case, &prep, &forcing));
@@ -1016,6 +1138,7 @@ fn summarise(
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
     let mut psd = PsdTable::default();
     let mut supports = Vec::new();
+    let mut band_warning = None;
     for (i, (s, acc)) in case.supports.iter().zip(&nl.acc).enumerate() {
         let total = acc.total.finish(t, false);
         let finite = matches!(s.model, ContactModel::FiniteWidth { .. });
@@ -1038,14 +1161,22 @@ fn summarise(
             );
             by_type.insert(ty.as_str().to_string(), ts);
         }
-        let d_rsi = linear.rms_displacement_m[i][2];
+        let d_rsi = linear.rms_displacement_m[i].resultant;
         let clearance = support_clearance(&s.geometry);
-        let rms = acc.rms_displacement();
+        let disp = acc.displacement();
         // PSD of the support displacement
         let seg = welch_segment(acc.psd_y.len(), nl.psd_dt);
         let (freq, py) = excitation::welch_psd(&acc.psd_y, nl.psd_dt, seg);
         let (_, pz) = excitation::welch_psd(&acc.psd_z, nl.psd_dt, seg);
-        let peak = excitation::psd_peak_frequency(&freq, &py, 1.0);
+        let (f_lo, f_hi) = prep.psd_peak_band_hz;
+        let peak = excitation::psd_peak_frequency(&freq, &py, f_lo, f_hi);
+        if peak.is_none() && i == 0 {
+            band_warning = Some(format!(
+                "no frequency of the support displacement PSD (0 to {:.1} Hz, step {:.3} Hz) lies in the psd_peak_hz band [{f_lo}, {f_hi}] Hz: no psd_peak_hz; set solver.psd_peak_band_hz",
+                freq.last().copied().unwrap_or(0.0),
+                freq.get(1).copied().unwrap_or(0.0)
+            ));
+        }
         if psd.frequency_hz.is_empty() {
             psd.frequency_hz = freq;
         }
@@ -1060,6 +1191,7 @@ fn summarise(
             model: if finite { "finite_width" } else { "point" },
             clearance_m: clearance,
             d_rsi_m: d_rsi,
+            d_rsi_fluctuating_m: linear.std_displacement_m[i].resultant,
             clearance_over_d_rsi: ratio(clearance, d_rsi),
             dimensionless: Dimensionless {
                 clearance: ratio(clearance, d_rsi),
@@ -1073,17 +1205,16 @@ fn summarise(
                 by_type: dim_types,
             },
             total,
-            rms_displacement_m: Rms3 {
-                y: rms[0],
-                z: rms[1],
-                resultant: rms[2],
-            },
-            mean_displacement_m: acc.mean_displacement(),
+            rms_displacement_m: disp.rms(),
+            std_displacement_m: disp.std(),
+            mean_displacement_m: disp.mean(),
             psd_peak_hz: peak,
+            psd_peak_band_hz: [f_lo, f_hi],
             by_type,
         });
     }
     let mut warnings = prep.warnings.clone();
+    warnings.extend(band_warning);
     // passivity: contact and friction can only take energy out of the tube
     let input_w = nl.energy.input_power_w;
     let floor = 0.01 * input_w.abs();

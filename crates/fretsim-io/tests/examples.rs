@@ -93,12 +93,16 @@ fn hwd05_cantilever_matches_the_paper() {
     );
     match &s.geometry {
         SupportGeometry::Bars(b) => {
-            assert_eq!(b.len(), 2);
-            assert_eq!(b[0].normal_angle_rad, 0.0);
-            assert_eq!(b[1].normal_angle_rad, std::f64::consts::PI);
+            // the rhomboid lattice: bar normals at 30, 150, 210, 330 deg
+            assert_eq!(b.len(), 4);
+            for (bar, deg) in b.iter().zip([30.0f64, 150.0, 210.0, 330.0]) {
+                assert!((bar.normal_angle_rad - deg.to_radians()).abs() < 1e-15);
+            }
         }
         g => panic!("{g:?}"),
     }
+    // clearances in units of d_rsi, resolved by the run
+    assert_eq!(s.clearance_over_d_rsi, vec![Some(0.2); 4]);
     match &c.excitation.source {
         ForcingSource::Turbulence {
             lift,

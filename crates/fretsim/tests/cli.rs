@@ -20,7 +20,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn base_case() -> String {
-    std::fs::read_to_string(root().join("examples/hwd05-cantilever.toml")).unwrap()
+    std::fs::read_to_string(root().join("crates/fretsim/tests/data/cantilever-pair.toml")).unwrap()
 }
 
 /// Replace the first line starting with `key` (after trimming) by `with`.

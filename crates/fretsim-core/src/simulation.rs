@@ -1269,12 +1269,16 @@ fn summarise(
             .filter(|(w, z)| **w > 0.0 && **z > 0.0)
             .map(|(w, z)| 1.0 / (z * w))
             .fold(0.0, f64::max);
+        let decay = if decay > 0.0 {
+            format!("the slowest mode decays in {decay:.3} s")
+        } else {
+            "no mode is damped, so the start-up transient does not decay".to_string()
+        };
         warnings.push(format!(
-            "the stored energy of the tube changed by {:.3e} J over the analysed record, {:.0} % of the input work: the record is not stationary yet; lengthen solver.transient_s (now {} s; the slowest mode decays in {:.3} s) or solver.duration_s",
+            "the stored energy of the tube changed by {:.3e} J over the analysed record, {:.0} % of the input work: the record is not stationary yet; lengthen solver.transient_s (now {} s; {decay}) or solver.duration_s",
             nl.energy.stored_energy_change_j,
             100.0 * nl.energy.stored_energy_change_j.abs() / input_j,
             case.solver.transient_s,
-            decay
         ));
     }
     Ok(SimulationResult {

@@ -243,7 +243,7 @@ pub struct ExcitationSpec {
     pub diameter_m: Option<f64>,
     /// Forced span `[x0, x1]` (m); default the whole tube.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub span_m: Option<[f64; 2]>,
+    pub span_m: Option<Vec<f64>>,
     /// Highest synthesised frequency (Hz); absent: chosen by the solver.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_frequency_hz: Option<f64>,

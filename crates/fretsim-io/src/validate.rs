@@ -177,8 +177,15 @@ trait Show {
     fn show(&self) -> String;
 }
 impl Show for f64 {
+    /// Shortest round-trip digits; in exponent form when the plain form
+    /// would be long (1e300 as `1e300`, not 301 digits).
     fn show(&self) -> String {
-        format!("{self}")
+        let a = self.abs();
+        if a != 0.0 && a.is_finite() && !(1e-15..1e15).contains(&a) {
+            format!("{self:e}")
+        } else {
+            format!("{self}")
+        }
     }
 }
 impl Show for usize {
@@ -251,6 +258,10 @@ fn show_node_value(s: &SupportSpec) -> String {
 fn approx(v: f64) -> String {
     format!("{v:.5e}").parse::<f64>().unwrap_or(v).to_string()
 }
+
+/// Bar normal angles (deg): ten turns either way. Beyond, the angle's
+/// round-off exceeds a degree (at 1e300 every angle gives the same normal).
+const ANGLE_RANGE_DEG: Range = Range::Open(-3600.0, 3600.0);
 
 /// Allowed range of a number.
 #[derive(Debug, Clone, Copy)]
@@ -791,7 +802,7 @@ impl Ctx<'_> {
                     SupportGeometry::DrilledHole { clearance_m: c }
                 } else {
                     ratios = vec![ratio; 2];
-                    let a = num_or(&angle_f, s.normal_angle_deg, 0.0, Range::Finite)?;
+                    let a = num_or(&angle_f, s.normal_angle_deg, 0.0, ANGLE_RANGE_DEG)?;
                     r.normal_angle_deg = Some(a);
                     let a = a.to_radians();
                     SupportGeometry::Bars(vec![
@@ -823,7 +834,7 @@ impl Ctx<'_> {
                     let a = num(
                         &format!("{bars_f}[{k}].normal_angle_deg"),
                         b.normal_angle_deg,
-                        Range::Finite,
+                        ANGLE_RANGE_DEG,
                     )?;
                     let (c, ratio) = clearance(
                         &format!("{bars_f}[{k}].clearance_m"),
@@ -971,7 +982,15 @@ impl Ctx<'_> {
         r.diameter_m = Some(d);
         let x = &tube.node_x_m;
         let (a, b) = (x[0], x[x.len() - 1]);
-        let span = s.span_m.unwrap_or([a, b]);
+        let given = s.span_m.clone().unwrap_or_else(|| vec![a, b]);
+        if given.len() != 2 {
+            return Err(invalid(
+                "excitation.span_m",
+                given.show(),
+                format!("must be two positions [x0, x1] (m), {} given", given.len()),
+            ));
+        }
+        let span = [given[0], given[1]];
         let tol = POSITION_TOLERANCE_M;
         if !(span[0].is_finite()
             && span[1].is_finite()
@@ -989,7 +1008,7 @@ impl Ctx<'_> {
                 ),
             ));
         }
-        r.span_m = Some(span);
+        r.span_m = Some(span.to_vec());
         let span_m = (span[0].max(a), span[1].min(b));
         let flow = FlowConditions {
             density_kg_per_m3: rho,

@@ -30,6 +30,19 @@ const TIP_POINT: &str = "node = 29\ngeometry = \"flat_bar_pair\"\nclearance_m = 
 
 const CASES: &[Bad] = &[
     Bad {
+        name: "bar angle beyond ten turns",
+        edits: &[(
+            "clearance_m = 1.0e-4\nmodel = \"point\"",
+            "clearance_m = 1.0e-4\nnormal_angle_deg = 1e300\nmodel = \"point\"",
+        )],
+        expect: Exact("invalid supports[0].normal_angle_deg = 1e300: must be in (-3600, 3600)"),
+    },
+    Bad {
+        name: "span with three positions",
+        edits: &[("velocity_m_per_s = 8.0\n", "velocity_m_per_s = 8.0\nspan_m = [0.0, 0.3, 0.6]\n")],
+        expect: Exact("invalid excitation.span_m = [0, 0.3, 0.6]: must be two positions [x0, x1] (m), 3 given"),
+    },
+    Bad {
         name: "negative clearance",
         edits: &[("clearance_m = 1.0e-4", "clearance_m = -1.0e-4")],
         expect: Exact("invalid supports[0].clearance_m = -0.0001: must be >= 0"),

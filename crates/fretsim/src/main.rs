@@ -78,8 +78,8 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// Threads: with 2, the lift and drag records are synthesised in parallel (more memory while they are) and the linear support-inactive run goes beside the nonlinear one; results do not depend on it.
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=2))]
+        threads: u64,
         /// No progress bar and no summary table.
         #[arg(long)]
         quiet: bool,
@@ -116,7 +116,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             threads,
             quiet,
-        } => run(&case, &out, threads, quiet),
+        } => run(&case, &out, threads as usize, quiet),
     }
 }
 

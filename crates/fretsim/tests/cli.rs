@@ -447,3 +447,25 @@ fn clearance_over_d_rsi_is_resolved_by_check_and_run_as_the_metres() {
     assert_eq!(a["energy"], b["energy"]);
     assert!(b["case"]["supports"][0].get("clearance_over_d_rsi").is_none());
 }
+
+#[test]
+fn thread_counts_other_than_1_or_2_are_rejected() {
+    // the run uses at most two threads (forcing synthesis and the linear
+    // run beside the nonlinear one): 0 or 1000 is an error, not ignored
+    let dir = scratch("threads");
+    let case = short_case(&dir);
+    for n in ["0", "3", "1000"] {
+        let o = Command::new(exe())
+            .args(["run"])
+            .arg(&case)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .args(["--quiet", "--threads", n])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "--threads {n}: {err}");
+        assert!(err.contains("--threads") && err.contains(n), "--threads {n}: {err}");
+        assert!(!dir.join("out").join("summary.json").exists());
+    }
+}

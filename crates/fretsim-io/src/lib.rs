@@ -21,6 +21,9 @@
 //! Units are SI throughout. The tube lies along x, lift acts along y, drag
 //! along z; bar normal angles are measured from +y toward +z.
 //!
+//! Studies ([`study`]): a base case with seeds, axes and variants of key
+//! overrides, expanded into validated point cases.
+//!
 //! Non-goals: any physics; writing results (the `output` module of this
 //! crate does that, independently of the case reader).
 //!
@@ -57,6 +60,7 @@
 pub mod csv;
 pub mod output;
 pub mod schema;
+pub mod study;
 pub mod validate;
 
 use std::path::{Path, PathBuf};

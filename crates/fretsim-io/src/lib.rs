@@ -22,7 +22,8 @@
 //! along z; bar normal angles are measured from +y toward +z.
 //!
 //! Studies ([`study`]): a base case with seeds, axes and variants of key
-//! overrides, expanded into validated point cases.
+//! overrides, expanded into validated point cases; [`study_tables`] builds
+//! their result tables.
 //!
 //! Non-goals: any physics; writing results (the `output` module of this
 //! crate does that, independently of the case reader).
@@ -61,6 +62,7 @@ pub mod csv;
 pub mod output;
 pub mod schema;
 pub mod study;
+pub mod study_tables;
 pub mod validate;
 
 use std::path::{Path, PathBuf};

@@ -1,0 +1,392 @@
+//! The tables of a study: `results.csv`, `ensemble.csv` and `failures.csv`
+//! (columns in `docs/studies.md`).
+//!
+//! The tables are built from the `summary.json` documents of the jobs and
+//! the study's [`StudyRecord`], and from nothing else: the same results give
+//! the same bytes, whatever the order or the machines the jobs ran on.
+//! Rows are sorted by point, seed (in the study's order), support (in the
+//! case's order) and contact type (`total`, then `point`, `segment`,
+//! `edge`). Numbers are written as in `summary.json`: the shortest text that
+//! reads back to the same `f64` (`2e-6`, `0.015`, `1.0`), integers as
+//! integers. An absent value (a contact pressure of a point contact, a
+//! standard deviation of one seed) is an empty field.
+
+use std::collections::BTreeMap;
+
+use serde_json::{Number, Value};
+
+use crate::study::StudyRecord;
+
+/// The value columns of `results.csv`, in order, each with where it comes
+/// from in a support of `summary.json`.
+pub const VALUE_COLUMNS: [&str; 11] = [
+    "clearance_m",
+    "clearance_over_d_rsi",
+    "d_rsi_m",
+    "rms_impact_force_N",
+    "contact_ratio",
+    "normal_work_rate_W",
+    "rms_contact_pressure_N_per_m",
+    "force_over_ftur_l",
+    "work_rate_over_wtur",
+    "pressure_over_ptur",
+    "capped_steps",
+];
+
+/// The order of the per-type rows after `total` (other types follow in
+/// name order).
+pub const CONTACT_TYPE_ORDER: [&str; 3] = ["point", "segment", "edge"];
+
+/// A summary document lacks a value the tables need.
+#[derive(Debug, thiserror::Error)]
+#[error("{job}: {message}")]
+pub struct TableError {
+    /// The job's summary, e.g. `points/p0001/seed-2/summary.json`.
+    pub job: String,
+    /// What is missing.
+    pub message: String,
+}
+
+/// One row of a summary: a support and a contact type with the
+/// [`VALUE_COLUMNS`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryRow {
+    /// Support name.
+    pub support: String,
+    /// `total`, `point`, `segment` or `edge`.
+    pub contact_type: String,
+    /// One per [`VALUE_COLUMNS`].
+    pub values: Vec<Option<Number>>,
+}
+
+fn number(v: Option<&Value>) -> Option<Number> {
+    match v {
+        Some(Value::Number(n)) => Some(n.clone()),
+        _ => None,
+    }
+}
+
+/// The rows of one `summary.json` document: per support, the total and
+/// each contact type present.
+pub fn summary_rows(summary: &Value) -> Result<Vec<SummaryRow>, String> {
+    let capped = number(summary.pointer("/solver/capped_steps")).ok_or("no solver.capped_steps")?;
+    let supports = summary
+        .get("supports")
+        .and_then(Value::as_array)
+        .ok_or("no supports array")?;
+    let mut rows = Vec::new();
+    for (i, s) in supports.iter().enumerate() {
+        let need = |key: &str| number(s.get(key)).ok_or_else(|| format!("no supports[{i}].{key}"));
+        let name = s
+            .get("name")
+            .and_then(Value::as_str)
+            .ok_or_else(|| format!("no supports[{i}].name"))?
+            .to_string();
+        let clearance = need("clearance_m")?;
+        let ratio = need("clearance_over_d_rsi")?;
+        let d_rsi = need("d_rsi_m")?;
+        let dimensionless = s
+            .get("dimensionless")
+            .ok_or_else(|| format!("no supports[{i}].dimensionless"))?;
+        let row = |contact_type: &str, stats: &Value, dl: Option<&Value>| -> Result<SummaryRow, String> {
+            let at = if contact_type == "total" {
+                format!("supports[{i}]")
+            } else {
+                format!("supports[{i}].by_type.{contact_type}")
+            };
+            let need = |key: &str| number(stats.get(key)).ok_or_else(|| format!("no {at}.{key}"));
+            let dl_value = |key: &str| number(dl.and_then(|d| d.get(key)));
+            Ok(SummaryRow {
+                support: name.clone(),
+                contact_type: contact_type.to_string(),
+                values: vec![
+                    Some(clearance.clone()),
+                    Some(ratio.clone()),
+                    Some(d_rsi.clone()),
+                    Some(need("rms_impact_force_N")?),
+                    Some(need("contact_ratio")?),
+                    Some(need("normal_work_rate_W")?),
+                    number(stats.get("rms_contact_pressure_N_per_m")),
+                    dl_value("rms_impact_force"),
+                    dl_value("normal_work_rate"),
+                    dl_value("contact_pressure"),
+                    Some(capped.clone()),
+                ],
+            })
+        };
+        rows.push(row("total", s, Some(dimensionless))?);
+        let by_type = s
+            .get("by_type")
+            .and_then(Value::as_object)
+            .ok_or_else(|| format!("no supports[{i}].by_type"))?;
+        let mut types: Vec<&String> = by_type.keys().collect();
+        types.sort_by_key(|t| {
+            (
+                CONTACT_TYPE_ORDER
+                    .iter()
+                    .position(|o| o == t)
+                    .unwrap_or(CONTACT_TYPE_ORDER.len()),
+                t.to_string(),
+            )
+        });
+        for t in types {
+            let dl = dimensionless.get("by_type").and_then(|b| b.get(t.as_str()));
+            rows.push(row(t, &by_type[t.as_str()], dl)?);
+        }
+    }
+    Ok(rows)
+}
+
+/// Text of a table cell holding a JSON value: numbers as written by
+/// serde_json, strings bare, anything else as JSON.
+pub fn cell(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        Value::Number(n) => n.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// The shortest round-trip text of a finite float; empty when not finite.
+pub fn float_cell(x: f64) -> String {
+    Number::from_f64(x).map(|n| n.to_string()).unwrap_or_default()
+}
+
+fn writer() -> ::csv::Writer<Vec<u8>> {
+    ::csv::WriterBuilder::new()
+        .terminator(::csv::Terminator::Any(b'\n'))
+        .quote_style(::csv::QuoteStyle::Necessary)
+        .from_writer(Vec::new())
+}
+
+fn finish(w: ::csv::Writer<Vec<u8>>) -> Vec<u8> {
+    w.into_inner().expect("writing to memory cannot fail")
+}
+
+fn write(w: &mut ::csv::Writer<Vec<u8>>, record: &[String]) {
+    w.write_record(record).expect("writing to memory cannot fail");
+}
+
+/// `results.csv` and `ensemble.csv` of a study.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Tables {
+    /// `results.csv`.
+    pub results: Vec<u8>,
+    /// `ensemble.csv`.
+    pub ensemble: Vec<u8>,
+}
+
+/// Mean, sample standard deviation (n - 1) and standard error of `xs`;
+/// the last two are `None` for fewer than two values.
+pub fn mean_std_stderr(xs: &[f64]) -> (f64, Option<f64>, Option<f64>) {
+    let n = xs.len() as f64;
+    // equal values (a clearance, a count) have exactly their value as mean
+    // and a zero spread, not the round-off of a sum
+    let mean = if xs.iter().all(|x| *x == xs[0]) {
+        xs[0]
+    } else {
+        xs.iter().sum::<f64>() / n
+    };
+    if xs.len() < 2 {
+        return (mean, None, None);
+    }
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    let std = var.sqrt();
+    (mean, Some(std), Some(std / n.sqrt()))
+}
+
+/// Build the tables from the summaries of the jobs that have one: `results`
+/// maps a job index ([`crate::study::Job::index`]) to its `summary.json`.
+pub fn build_tables(record: &StudyRecord, results: &BTreeMap<usize, Value>) -> Result<Tables, TableError> {
+    let jobs = record.jobs();
+    let mut head: Vec<String> = ["point", "variant", "seed"].iter().map(|s| s.to_string()).collect();
+    head.extend(record.axes.iter().cloned());
+    head.push("support".into());
+    head.push("contact_type".into());
+    head.extend(VALUE_COLUMNS.iter().map(|s| s.to_string()));
+    let mut res = writer();
+    write(&mut res, &head);
+
+    let mut ens_head: Vec<String> = ["point", "variant"].iter().map(|s| s.to_string()).collect();
+    ens_head.extend(record.axes.iter().cloned());
+    for c in ["support", "contact_type", "n"] {
+        ens_head.push(c.into());
+    }
+    for c in VALUE_COLUMNS {
+        for s in ["mean", "std", "stderr"] {
+            ens_head.push(format!("{c}_{s}"));
+        }
+    }
+    let mut ens = writer();
+    write(&mut ens, &ens_head);
+
+    // per point: (support, type) -> rows of its seeds, in order of first
+    // appearance
+    let mut current: Option<usize> = None;
+    let mut groups: Vec<((String, String), Vec<Vec<Option<Number>>>)> = Vec::new();
+    let flush = |point: usize,
+                 groups: &mut Vec<((String, String), Vec<Vec<Option<Number>>>)>,
+                 ens: &mut ::csv::Writer<Vec<u8>>| {
+        let p = &record.points[point];
+        for ((support, ty), rows) in groups.drain(..) {
+            let mut r = vec![p.id.clone(), p.variant.clone()];
+            r.extend(p.axes.iter().map(cell));
+            r.push(support);
+            r.push(ty);
+            r.push(rows.len().to_string());
+            for c in 0..VALUE_COLUMNS.len() {
+                let xs: Vec<f64> = rows
+                    .iter()
+                    .filter_map(|v| v[c].as_ref().and_then(Number::as_f64))
+                    .collect();
+                if xs.len() < rows.len() || xs.is_empty() {
+                    r.extend([String::new(), String::new(), String::new()]);
+                    continue;
+                }
+                let (m, s, e) = mean_std_stderr(&xs);
+                r.push(float_cell(m));
+                r.push(s.map(float_cell).unwrap_or_default());
+                r.push(e.map(float_cell).unwrap_or_default());
+            }
+            write(ens, &r);
+        }
+    };
+    for (&index, summary) in results {
+        let job = jobs.get(index).ok_or_else(|| TableError {
+            job: format!("job {index}"),
+            message: format!("the study has {} jobs", jobs.len()),
+        })?;
+        let name = record.job_dir(job).join("summary.json").display().to_string();
+        let rows = summary_rows(summary).map_err(|message| TableError {
+            job: name.clone(),
+            message,
+        })?;
+        if current != Some(job.point) {
+            if let Some(p) = current {
+                flush(p, &mut groups, &mut ens);
+            }
+            current = Some(job.point);
+        }
+        let p = &record.points[job.point];
+        for row in rows {
+            let mut r = vec![p.id.clone(), p.variant.clone(), job.seed.to_string()];
+            r.extend(p.axes.iter().map(cell));
+            r.push(row.support.clone());
+            r.push(row.contact_type.clone());
+            r.extend(
+                row.values
+                    .iter()
+                    .map(|v| v.as_ref().map(Number::to_string).unwrap_or_default()),
+            );
+            write(&mut res, &r);
+            let key = (row.support, row.contact_type);
+            match groups.iter_mut().find(|g| g.0 == key) {
+                Some(g) => g.1.push(row.values),
+                None => groups.push((key, vec![row.values])),
+            }
+        }
+    }
+    if let Some(p) = current {
+        flush(p, &mut groups, &mut ens);
+    }
+    Ok(Tables {
+        results: finish(res),
+        ensemble: finish(ens),
+    })
+}
+
+/// A job that failed.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Failure {
+    /// Job index (not written; rows are in this order).
+    pub index: usize,
+    /// Point id.
+    pub point: String,
+    /// Variant name.
+    pub variant: String,
+    /// Seed.
+    pub seed: u64,
+    /// The error.
+    pub message: String,
+}
+
+/// `failures.csv`: `point`, `variant`, `seed`, `message`, sorted by job.
+pub fn failures_csv(failures: &[Failure]) -> Vec<u8> {
+    let mut f: Vec<&Failure> = failures.iter().collect();
+    f.sort();
+    let mut w = writer();
+    write(
+        &mut w,
+        &["point".into(), "variant".into(), "seed".into(), "message".into()],
+    );
+    for x in f {
+        write(
+            &mut w,
+            &[
+                x.point.clone(),
+                x.variant.clone(),
+                x.seed.to_string(),
+                x.message.clone(),
+            ],
+        );
+    }
+    finish(w)
+}
+
+/// Read `failures.csv` back, matching its rows to the jobs of `record`;
+/// rows naming no job of the study are an error.
+pub fn read_failures_csv(record: &StudyRecord, bytes: &[u8]) -> Result<Vec<Failure>, String> {
+    let mut r = ::csv::ReaderBuilder::new().has_headers(true).from_reader(bytes);
+    let head = r.headers().map_err(|e| e.to_string())?.clone();
+    if head.iter().collect::<Vec<_>>() != ["point", "variant", "seed", "message"] {
+        return Err("the header must be point,variant,seed,message".into());
+    }
+    let jobs = record.jobs();
+    let mut out = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| e.to_string())?;
+        let line = i + 2;
+        let seed: u64 = rec[2]
+            .parse()
+            .map_err(|_| format!("line {line}: seed `{}` is not an integer", &rec[2]))?;
+        let job = jobs
+            .iter()
+            .find(|j| record.points[j.point].id == rec[0] && j.seed == seed)
+            .ok_or_else(|| format!("line {line}: point {} seed {seed} is not a job of the study", &rec[0]))?;
+        out.push(Failure {
+            index: job.index,
+            point: rec[0].to_string(),
+            variant: rec[1].to_string(),
+            seed,
+            message: rec[3].to_string(),
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ensemble_statistics_by_hand() {
+        // mean 7/3, sample variance ((4/3)^2 + (1/3)^2 + (5/3)^2) / 2 = 7/3
+        let (m, s, e) = mean_std_stderr(&[1.0, 2.0, 4.0]);
+        assert!((m - 7.0 / 3.0).abs() < 1e-15);
+        assert!((s.unwrap() - (7.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert!((e.unwrap() - 7.0f64.sqrt() / 3.0).abs() < 1e-15);
+        assert_eq!(mean_std_stderr(&[0.1, 0.1, 0.1]), (0.1, Some(0.0), Some(0.0)));
+        assert_eq!(mean_std_stderr(&[2e-6]), (2e-6, None, None));
+    }
+
+    #[test]
+    fn cells_read_back_to_the_same_numbers() {
+        for x in [2e-6, 0.015, 1.0, 6.483190089725944e-7, 123456.789, 1e21] {
+            assert_eq!(float_cell(x).parse::<f64>().unwrap(), x);
+        }
+        assert_eq!(float_cell(2e-6), "2e-6");
+        assert_eq!(float_cell(0.015), "0.015");
+        assert_eq!(cell(&Value::from("point")), "point");
+        assert_eq!(cell(&Value::from(3)), "3");
+    }
+}

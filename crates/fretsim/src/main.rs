@@ -16,6 +16,8 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod sweep;
+
 /// Print to stdout; a closed pipe (`fretsim modes CASE | head`) ends the
 /// program quietly instead of panicking.
 macro_rules! out {
@@ -84,6 +86,37 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a study (docs/studies.md): every point x seed, writing points/<id>/seed-<s>/summary.json, study.json, results.csv, ensemble.csv and failures.csv into DIR.
+    Sweep {
+        /// Study file (TOML, see docs/studies.md).
+        study: PathBuf,
+        /// Output directory (created if missing; files are replaced atomically).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Runs at a time, one thread each; default: the available cores.
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Run only the jobs whose index mod N is K-1 (job index = point index x seeds + seed index), e.g. for a SLURM job array.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<sweep::Shard>,
+        /// Skip jobs whose summary.json holds the same resolved case, by the same fretsim version.
+        #[arg(long)]
+        resume: bool,
+        /// No progress bar and no closing line.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Combine the output directories of a sharded sweep into DIR: copy the summaries and build the tables of the whole study.
+    Merge {
+        /// Output directory (may be one of the shards).
+        dir: PathBuf,
+        /// Shard output directories of the same study.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// No closing line.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -117,6 +150,22 @@ fn dispatch(cli: Cli) -> Result<()> {
             threads,
             quiet,
         } => run(&case, &out, threads, quiet),
+        Command::Sweep {
+            study,
+            out,
+            jobs,
+            shard,
+            resume,
+            quiet,
+        } => sweep::sweep(sweep::SweepOptions {
+            study: &study,
+            out: &out,
+            jobs,
+            shard,
+            resume,
+            quiet,
+        }),
+        Command::Merge { dir, shards, quiet } => sweep::merge(&dir, &shards, quiet),
     }
 }
 

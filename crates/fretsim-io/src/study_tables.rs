@@ -195,6 +195,10 @@ pub fn mean_std_stderr(xs: &[f64]) -> (f64, Option<f64>, Option<f64>) {
     (mean, Some(std), Some(std / n.sqrt()))
 }
 
+/// The rows of one support and contact type of a point, one per seed: the
+/// key (support, type) and the values of each seed.
+type SeedGroup = ((String, String), Vec<Vec<Option<Number>>>);
+
 /// Build the tables from the summaries of the jobs that have one: `results`
 /// maps a job index ([`crate::study::Job::index`]) to its `summary.json`.
 pub fn build_tables(record: &StudyRecord, results: &BTreeMap<usize, Value>) -> Result<Tables, TableError> {
@@ -223,10 +227,8 @@ pub fn build_tables(record: &StudyRecord, results: &BTreeMap<usize, Value>) -> R
     // per point: (support, type) -> rows of its seeds, in order of first
     // appearance
     let mut current: Option<usize> = None;
-    let mut groups: Vec<((String, String), Vec<Vec<Option<Number>>>)> = Vec::new();
-    let flush = |point: usize,
-                 groups: &mut Vec<((String, String), Vec<Vec<Option<Number>>>)>,
-                 ens: &mut ::csv::Writer<Vec<u8>>| {
+    let mut groups: Vec<SeedGroup> = Vec::new();
+    let flush = |point: usize, groups: &mut Vec<SeedGroup>, ens: &mut ::csv::Writer<Vec<u8>>| {
         let p = &record.points[point];
         for ((support, ty), rows) in groups.drain(..) {
             let mut r = vec![p.id.clone(), p.variant.clone()];

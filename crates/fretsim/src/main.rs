@@ -86,7 +86,7 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Run a study (docs/studies.md): every point x seed, writing points/<id>/seed-<s>/summary.json, study.json, results.csv, ensemble.csv and failures.csv into DIR.
+    /// Run a study (docs/studies.md): every point x seed, writing points/ID/seed-SEED/summary.json, study.json, results.csv, ensemble.csv and failures.csv into DIR.
     Sweep {
         /// Study file (TOML, see docs/studies.md).
         study: PathBuf,

@@ -268,11 +268,11 @@ pub fn sweep(o: SweepOptions<'_>) -> Result<()> {
     if !o.quiet {
         let shard = o.shard.map(|s| format!(", shard {}/{}", s.k, s.n)).unwrap_or_default();
         println!(
-            "sweep: {} jobs ({} points x {} seeds{shard}) on {threads} thread{}: {ran} ran, {skip} skipped, {} failed, {:.1} s; tables in {}",
-            jobs.len(),
-            record.points.len(),
-            record.seeds.len(),
-            if threads == 1 { "" } else { "s" },
+            "sweep: {} ({} x {}{shard}) on {}: {ran} ran, {skip} skipped, {} failed, {:.1} s; tables in {}",
+            plural(jobs.len(), "job"),
+            plural(record.points.len(), "point"),
+            plural(record.seeds.len(), "seed"),
+            plural(threads, "thread"),
             failures.len(),
             t0.elapsed().as_secs_f64(),
             o.out.display()
@@ -290,6 +290,11 @@ pub fn sweep(o: SweepOptions<'_>) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// `1 job`, `2 jobs`.
+fn plural(n: usize, what: &str) -> String {
+    format!("{n} {what}{}", if n == 1 { "" } else { "s" })
 }
 
 fn read_record(dir: &Path) -> Result<StudyRecord> {
@@ -369,8 +374,8 @@ pub fn merge(out: &Path, shards: &[PathBuf], quiet: bool) -> Result<()> {
     let missing = jobs.len() - summaries.len() - failures.len();
     if !quiet {
         println!(
-            "merge: {} jobs from {} director{}: {} results, {} failed, {missing} missing; tables in {}",
-            jobs.len(),
+            "merge: {} from {} director{}: {} results, {} failed, {missing} missing; tables in {}",
+            plural(jobs.len(), "job"),
             shards.len(),
             if shards.len() == 1 { "y" } else { "ies" },
             summaries.len(),

@@ -413,7 +413,11 @@ fn a_study_killed_with_sigkill_and_resumed_loses_no_finished_job() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let done = finished(&out);
-    assert!(done.len() >= 2 && done.len() < 16, "killed after {} summaries", done.len());
+    assert!(
+        done.len() >= 2 && done.len() < 16,
+        "killed after {} summaries",
+        done.len()
+    );
     // every summary under its final name is complete
     for f in &done {
         let v: Value = serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap();

@@ -325,6 +325,17 @@ fn active_set_newton(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
             }
         }
         if !changed {
+            // Newton meets |x_i| = r_i of the sliding contacts only to its
+            // tolerance (a few 1e-12 relative, either side): land them on
+            // their circles, so that no force exceeds its capacity
+            for i in 0..m {
+                let (p, q) = (2 * i, 2 * i + 1);
+                let s = (x[p] * x[p] + x[q] * x[q]).sqrt();
+                if sliding[i] && r[i] > 0.0 && s > 0.0 {
+                    x[p] *= r[i] / s;
+                    x[q] *= r[i] / s;
+                }
+            }
             return true;
         }
     }

@@ -229,3 +229,208 @@ impl SupportAccumulator {
         self.samples
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Scripted contact histories whose statistics follow by hand: every
+    //! expected number below is worked out in the comments from the script,
+    //! not from the accumulator.
+    use super::*;
+
+    /// Relative closeness; the sums are of a few hundred terms of exact or
+    /// nearly exact binary values, so 1e-12 is round-off with margin.
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1e-300)
+    }
+
+    fn slot(kind: ContactType, fn_n: f64, v: [f64; 2], friction: [f64; 2], sticking: bool, b: f64) -> SlotOutput {
+        SlotOutput {
+            kind,
+            normal_n: fn_n,
+            friction_n: friction,
+            slide_velocity: v,
+            sticking,
+            length_m: b,
+            ..SlotOutput::default()
+        }
+    }
+
+    /// Two bars of a point support, 1000 steps of 1 ms (T = 1 s):
+    /// - bar 0, steps 100..110: Fn = 2 N, sliding at v = (3, 4) mm/s
+    ///   (|v| = 5 mm/s) against friction -mu Fn v/|v| = (-0.12, -0.16) N;
+    /// - bar 0, steps 300..330: Fn = 4 N, sticking at rest, friction
+    ///   (0.3, 0) N;
+    /// - bar 1, steps 320..340: Fn = 1 N, sliding at v = (-10, 0) mm/s,
+    ///   friction (0.1, 0) N (it overlaps bar 0: one impact of the support);
+    /// - bar 1, step 900: Fn = 10 N, sliding at v = (0, 2) mm/s, friction
+    ///   (0, -1) N.
+    fn point_history() -> SupportAccumulator {
+        let mut acc = SupportAccumulator::new(1, 1000);
+        let off = SlotOutput::default();
+        for k in 0..1000 {
+            let b0 = match k {
+                100..110 => slot(ContactType::Point, 2.0, [3e-3, 4e-3], [-0.12, -0.16], false, 0.0),
+                300..330 => slot(ContactType::Point, 4.0, [0.0, 0.0], [0.3, 0.0], true, 0.0),
+                _ => off,
+            };
+            let b1 = match k {
+                320..340 => slot(ContactType::Point, 1.0, [-1e-2, 0.0], [0.1, 0.0], false, 0.0),
+                900 => slot(ContactType::Point, 10.0, [0.0, 2e-3], [0.0, -1.0], false, 0.0),
+                _ => off,
+            };
+            acc.add(&[b0, b1], 0.0, 0.0);
+        }
+        acc
+    }
+
+    #[test]
+    fn point_history_impacts_durations_and_forces() {
+        let acc = point_history();
+        // support force: 2 N x 10 steps, 4 N x 20, 5 N x 10 (both bars),
+        // 1 N x 10, 10 N x 1: 51 contact steps in three impacts (starting
+        // at steps 100, 300 and 900)
+        for s in [acc.total.finish(1.0, false), acc.by_type[ContactType::Point.index()].finish(1.0, false)] {
+            assert_eq!(s.impacts_per_s, 3.0, "{s:?}");
+            assert!(close(s.mean_contact_duration_s, 0.051 / 3.0), "{s:?}");
+            assert!(close(s.contact_ratio, 0.051), "{s:?}");
+            // sum F = 20 + 80 + 50 + 10 + 10 = 170 N over 1000 steps
+            assert!(close(s.mean_impact_force_n, 0.17), "{s:?}");
+            // sum F^2 = 40 + 320 + 250 + 10 + 100 = 720 N^2
+            assert!(close(s.rms_impact_force_n, 0.72f64.sqrt()), "{s:?}");
+            assert!(close(s.rms_impact_force_in_contact_n, (720.0f64 / 51.0).sqrt()), "{s:?}");
+            assert_eq!(s.max_impact_force_n, 10.0);
+            // W_N: sliding samples only, Fn |v|: 10 x 2 x 5e-3 + 20 x 1 x
+            // 1e-2 + 10 x 2e-3 = 0.32 W over 1000 steps (the sticking bar
+            // adds nothing)
+            assert!(close(s.normal_work_rate_w, 3.2e-4), "{s:?}");
+            // friction power -F . v: 10 x 1e-3 + 20 x 1e-3 + 2e-3 = 0.032 W
+            // over 1000 steps; every sliding sample is at mu = 0.1, so it is
+            // mu W_N
+            assert!(close(s.friction_power_w, 3.2e-5), "{s:?}");
+            assert_eq!(s.rms_contact_pressure_n_per_m, None);
+        }
+        // no segment or edge contact in a point support
+        for t in [ContactType::Segment, ContactType::Edge] {
+            let s = acc.by_type[t.index()].finish(1.0, true);
+            assert_eq!(s.contact_ratio, 0.0);
+            assert_eq!(s.impacts_per_s, 0.0);
+            assert_eq!(s.mean_contact_duration_s, 0.0);
+            assert_eq!(s.rms_contact_pressure_n_per_m, Some(0.0));
+        }
+    }
+
+    #[test]
+    fn an_impact_that_fills_the_record_counts_once() {
+        // in contact from the first to the last sample: one onset, and the
+        // contact lasts the whole record
+        let mut acc = SupportAccumulator::new(1, 10);
+        for _ in 0..10 {
+            acc.add(&[slot(ContactType::Point, 3.0, [0.0; 2], [0.0; 2], true, 0.0)], 0.0, 0.0);
+        }
+        let s = acc.total.finish(0.01, false);
+        assert_eq!(s.impacts_per_s, 100.0);
+        assert!(close(s.mean_contact_duration_s, 0.01));
+        assert_eq!(s.contact_ratio, 1.0);
+        assert_eq!(s.normal_work_rate_w, 0.0, "sticking all along");
+    }
+
+    /// One bar of a finite-width support, 2000 steps of 0.5 ms (T = 1 s):
+    /// - steps 500..505: edge contact, 0.5 N; then without a break segment
+    ///   contact, F = 3 N on b = 5 mm (F/b = 600 N/m) over steps 505..515
+    ///   and F = 1 N on b = 2.5 mm (400 N/m) over steps 515..525;
+    /// - steps 1000..1004 (a second slot): edge contact, 0.8 N;
+    /// - steps 1500..1520: segment contact, F = 2 N on b = 4 mm (500 N/m).
+    fn width_history() -> SupportAccumulator {
+        let mut acc = SupportAccumulator::new(1, 2000);
+        let off = SlotOutput::default();
+        let sliding = |kind, f: f64, b| slot(kind, f, [0.0, 1e-3], [0.0, -0.1 * f], false, b);
+        for k in 0..2000 {
+            let s0 = match k {
+                500..505 => sliding(ContactType::Edge, 0.5, 0.0),
+                505..515 => sliding(ContactType::Segment, 3.0, 5e-3),
+                515..525 => sliding(ContactType::Segment, 1.0, 2.5e-3),
+                1500..1520 => sliding(ContactType::Segment, 2.0, 4e-3),
+                _ => off,
+            };
+            let s1 = match k {
+                1000..1004 => sliding(ContactType::Edge, 0.8, 0.0),
+                _ => off,
+            };
+            acc.add(&[s0, s1], 0.0, 0.0);
+        }
+        acc
+    }
+
+    #[test]
+    fn width_history_splits_edge_and_segment_and_gives_eq34_pressure() {
+        let acc = width_history();
+        let t = 1.0;
+        // the support: impacts at steps 500 (edge then segment without a
+        // break), 1000 and 1500; 25 + 4 + 20 = 49 contact steps of 0.5 ms
+        let total = acc.total.finish(t, false);
+        assert_eq!(total.impacts_per_s, 3.0);
+        assert!(close(total.mean_contact_duration_s, 49.0 * 5e-4 / 3.0), "{total:?}");
+        assert!(close(total.contact_ratio, 49.0 / 2000.0));
+        assert_eq!(total.max_impact_force_n, 3.0);
+        // edge: onsets at 500 and 1000, 5 + 4 steps
+        let edge = acc.by_type[ContactType::Edge.index()].finish(t, false);
+        assert_eq!(edge.impacts_per_s, 2.0);
+        assert!(close(edge.mean_contact_duration_s, 9.0 * 5e-4 / 2.0), "{edge:?}");
+        assert_eq!(edge.max_impact_force_n, 0.8);
+        // sum F^2 = 5 x 0.25 + 4 x 0.64 = 3.81 N^2 over 2000 samples
+        assert!(close(edge.rms_impact_force_n, (3.81f64 / 2000.0).sqrt()), "{edge:?}");
+        // segment: onsets at 505 (the switch from edge) and 1500, 40 steps
+        let seg = acc.by_type[ContactType::Segment.index()].finish(t, true);
+        assert_eq!(seg.impacts_per_s, 2.0);
+        assert!(close(seg.mean_contact_duration_s, 40.0 * 5e-4 / 2.0), "{seg:?}");
+        // Eq. (34) over the whole record: sum (F/b)^2 = 10 x 600^2 + 10 x
+        // 400^2 + 20 x 500^2 = 1.02e7 (N/m)^2 over 2000 samples
+        let p = seg.rms_contact_pressure_n_per_m.unwrap();
+        assert!(close(p, (1.02e7f64 / 2000.0).sqrt()), "P_imp {p} N/m");
+        // contact length: mean over segment-contact time, (10 x 5 + 10 x
+        // 2.5 + 20 x 4) mm / 40 = 3.875 mm
+        let b = seg.mean_contact_length_m.unwrap();
+        assert!(close(b, 3.875e-3), "b {b} m");
+        // sliding at 1 mm/s throughout: W_N = sum Fn x 1e-3 / 2000, the
+        // friction power mu W_N
+        // segment sum Fn = 30 + 10 + 40 = 80 N
+        assert!(close(seg.normal_work_rate_w, 80.0 * 1e-3 / 2000.0), "{seg:?}");
+        assert!(close(seg.friction_power_w, 0.1 * seg.normal_work_rate_w), "{seg:?}");
+        // the total sums the types
+        assert!(close(
+            total.normal_work_rate_w,
+            seg.normal_work_rate_w + edge.normal_work_rate_w
+        ));
+        assert!(close(
+            total.mean_impact_force_n,
+            seg.mean_impact_force_n + edge.mean_impact_force_n
+        ));
+    }
+
+    #[test]
+    fn displacement_statistics_remove_the_mean_and_decimate() {
+        // y = 2e-6 + 1e-6 sin(2 pi k / 100) over 10 whole periods, z = -3e-6
+        // constant: mean (2e-6, -3e-6) m, fluctuating r.m.s. 1e-6/sqrt(2) m
+        // in y and 0 in z
+        let mut acc = SupportAccumulator::new(4, 250);
+        let y = |k: usize| 2e-6 + 1e-6 * (std::f64::consts::TAU * k as f64 / 100.0).sin();
+        for k in 0..1000 {
+            acc.add(&[], y(k), -3e-6);
+        }
+        assert_eq!(acc.samples(), 1000);
+        let m = acc.mean_displacement();
+        assert!((m[0] - 2e-6).abs() < 1e-18 && (m[1] + 3e-6).abs() < 1e-18, "{m:?}");
+        let r = acc.rms_displacement();
+        // the variance is a difference of two sums of squares ~1e-11: the
+        // round-off is ~1e-27 against the variance 5e-13
+        let want = 1e-6 / 2f64.sqrt();
+        assert!((r[0] - want).abs() < 1e-8 * want, "{r:?}");
+        assert!(r[1] < 1e-12, "{r:?}");
+        assert!((r[2] - want).abs() < 1e-8 * want);
+        // PSD record: block means of 4 samples
+        assert_eq!(acc.psd_y.len(), 250);
+        let first = (0..4).map(y).sum::<f64>() / 4.0;
+        assert!((acc.psd_y[0] - first).abs() < 1e-20);
+        assert!(acc.psd_z.iter().all(|&z| (z + 3e-6).abs() < 1e-20));
+    }
+}

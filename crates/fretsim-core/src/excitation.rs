@@ -1277,6 +1277,54 @@ mod tests {
     }
 
     #[test]
+    fn welch_dc_and_nyquist_bins_are_not_doubled() {
+        // One Hann segment of l = 64 samples. The one-sided PSD doubles
+        // every bin but DC and Nyquist, which have no mirror image; with
+        // the right weights the PSD integrates to the windowed mean square
+        // (Parseval), whatever the signal. Hand values of the periodic Hann
+        // window: sum w = l/2, sum w^2 = 3 l/8.
+        let (l, dt, a) = (64usize, 1e-3, 2.0);
+        let wp = 3.0 * l as f64 / 8.0;
+        // a tone at Nyquist, a (-1)^n: X_{l/2} = a sum w = a l/2, so
+        // P_{l/2} = (a l/2)^2 dt / wp, and the whole PSD integrates to a^2
+        let x: Vec<f64> = (0..l).map(|n| if n % 2 == 0 { a } else { -a }).collect();
+        let (f, p) = welch_psd(&x, dt, l);
+        assert_eq!(f.len(), l / 2 + 1);
+        assert!((f[l / 2] - 0.5 / dt).abs() < 1e-9, "last bin at Nyquist");
+        let want = (a * l as f64 / 2.0).powi(2) * dt / wp;
+        assert!(rel(p[l / 2], want) < 1e-12, "Nyquist bin {} vs {want}", p[l / 2]);
+        let total: f64 = p.iter().sum::<f64>() * f[1];
+        assert!(rel(total, a * a) < 1e-12, "Nyquist tone power {total} vs {}", a * a);
+        // a cosine on bin 1, a cos(2 pi n / l): zero mean, but the window
+        // leaks it into DC: X_0 = sum a cos w = -a l/4, P_0 = (a l/4)^2 dt/wp
+        let x: Vec<f64> = (0..l).map(|n| a * (TAU * n as f64 / l as f64).cos()).collect();
+        let (f, p) = welch_psd(&x, dt, l);
+        let want = (a * l as f64 / 4.0).powi(2) * dt / wp;
+        assert!(rel(p[0], want) < 1e-12, "DC bin {} vs {want}", p[0]);
+        // its windowed bins 0, 1, 2 are -a l/4, a l/4, -a l/8, so it
+        // integrates to (l^2/16 + 2 l^2/16 + 2 l^2/64) a^2 / (l wp) = 7/12 a^2
+        let total: f64 = p.iter().sum::<f64>() * f[1];
+        assert!(rel(total, 7.0 / 12.0 * a * a) < 1e-12, "bin-1 cosine power {total}");
+        // Parseval of the windowed segment for an arbitrary signal (and
+        // averaged over overlapping segments): sum P df = mean over the
+        // segments of sum ((x - mean) w)^2 / sum w^2
+        let x: Vec<f64> = (0..4 * l).map(|n| ((n * n) as f64 * 0.37).sin() + 0.3).collect();
+        let (f, p) = welch_psd(&x, dt, l);
+        let w: Vec<f64> = (0..l).map(|i| 0.5 * (1.0 - (TAU * i as f64 / l as f64).cos())).collect();
+        let starts: Vec<usize> = (0..).map(|s| s * l / 2).take_while(|&s| s + l <= x.len()).collect();
+        assert_eq!(starts.len(), 7);
+        let mut want = 0.0;
+        for &s in &starts {
+            let seg = &x[s..s + l];
+            let mean = seg.iter().sum::<f64>() / l as f64;
+            want += seg.iter().zip(&w).map(|(v, w)| ((v - mean) * w).powi(2)).sum::<f64>() / wp;
+        }
+        want /= starts.len() as f64;
+        let total: f64 = p.iter().sum::<f64>() * f[1];
+        assert!(rel(total, want) < 1e-12, "windowed power {total} vs {want}");
+    }
+
+    #[test]
     fn large_prime_length_passes_parseval() {
         let flow = air();
         let n = 1_000_003; // prime

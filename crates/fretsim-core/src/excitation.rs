@@ -1310,7 +1310,9 @@ mod tests {
         // segments of sum ((x - mean) w)^2 / sum w^2
         let x: Vec<f64> = (0..4 * l).map(|n| ((n * n) as f64 * 0.37).sin() + 0.3).collect();
         let (f, p) = welch_psd(&x, dt, l);
-        let w: Vec<f64> = (0..l).map(|i| 0.5 * (1.0 - (TAU * i as f64 / l as f64).cos())).collect();
+        let w: Vec<f64> = (0..l)
+            .map(|i| 0.5 * (1.0 - (TAU * i as f64 / l as f64).cos()))
+            .collect();
         let starts: Vec<usize> = (0..).map(|s| s * l / 2).take_while(|&s| s + l <= x.len()).collect();
         assert_eq!(starts.len(), 7);
         let mut want = 0.0;

@@ -289,7 +289,10 @@ mod tests {
         // support force: 2 N x 10 steps, 4 N x 20, 5 N x 10 (both bars),
         // 1 N x 10, 10 N x 1: 51 contact steps in three impacts (starting
         // at steps 100, 300 and 900)
-        for s in [acc.total.finish(1.0, false), acc.by_type[ContactType::Point.index()].finish(1.0, false)] {
+        for s in [
+            acc.total.finish(1.0, false),
+            acc.by_type[ContactType::Point.index()].finish(1.0, false),
+        ] {
             assert_eq!(s.impacts_per_s, 3.0, "{s:?}");
             assert!(close(s.mean_contact_duration_s, 0.051 / 3.0), "{s:?}");
             assert!(close(s.contact_ratio, 0.051), "{s:?}");
@@ -297,7 +300,10 @@ mod tests {
             assert!(close(s.mean_impact_force_n, 0.17), "{s:?}");
             // sum F^2 = 40 + 320 + 250 + 10 + 100 = 720 N^2
             assert!(close(s.rms_impact_force_n, 0.72f64.sqrt()), "{s:?}");
-            assert!(close(s.rms_impact_force_in_contact_n, (720.0f64 / 51.0).sqrt()), "{s:?}");
+            assert!(
+                close(s.rms_impact_force_in_contact_n, (720.0f64 / 51.0).sqrt()),
+                "{s:?}"
+            );
             assert_eq!(s.max_impact_force_n, 10.0);
             // W_N: sliding samples only, Fn |v|: 10 x 2 x 5e-3 + 20 x 1 x
             // 1e-2 + 10 x 2e-3 = 0.32 W over 1000 steps (the sticking bar
@@ -325,7 +331,11 @@ mod tests {
         // contact lasts the whole record
         let mut acc = SupportAccumulator::new(1, 10);
         for _ in 0..10 {
-            acc.add(&[slot(ContactType::Point, 3.0, [0.0; 2], [0.0; 2], true, 0.0)], 0.0, 0.0);
+            acc.add(
+                &[slot(ContactType::Point, 3.0, [0.0; 2], [0.0; 2], true, 0.0)],
+                0.0,
+                0.0,
+            );
         }
         let s = acc.total.finish(0.01, false);
         assert_eq!(s.impacts_per_s, 100.0);

@@ -1,0 +1,304 @@
+//! The measured-history path and the modal damping against closed forms:
+//! the steady state of a harmonic lift on top of a static drag (the
+//! history's mean is a static load), per-mode damping ratios recovered
+//! from the free decay of each mode, and the energy balance of a tube
+//! sliding on a bar (input = modal damping + contact dissipation, the
+//! contact dissipation being the friction power).
+
+use fretsim_core::canonical;
+use fretsim_core::case::{Bar, Case, ContactModel, Damping, ForceHistory, ForcingSource, Friction, SupportGeometry};
+use fretsim_core::integrator::{Integrator, ModalSystem};
+use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
+use fretsim_core::tube::{dof_index, Dof, Section};
+use std::f64::consts::PI;
+
+const NODE: usize = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
+const DT: f64 = 1e-4;
+
+fn run(case: &Case) -> SimulationResult {
+    simulation::run(case, RunOptions::default(), &mut NoObserver).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The cantilever (4 modes per plane) under the history `fy(t)`, `fz(t)`
+/// (N/m) sampled at the time step `DT`, with `supports`.
+fn history_case(
+    supports: Vec<fretsim_core::case::Support>,
+    fy: impl Fn(f64) -> f64,
+    fz: impl Fn(f64) -> f64,
+    duration_s: f64,
+    transient_s: f64,
+) -> Case {
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), supports, 4, duration_s, 1);
+    let n = (duration_s / DT).round() as usize + 1;
+    let time_s: Vec<f64> = (0..=n).map(|k| k as f64 * DT).collect();
+    case.excitation.source = ForcingSource::History(ForceHistory {
+        fy_n_per_m: time_s.iter().map(|&t| fy(t)).collect(),
+        fz_n_per_m: time_s.iter().map(|&t| fz(t)).collect(),
+        time_s,
+    });
+    case.solver.dt_s = Some(DT);
+    case.solver.transient_s = transient_s;
+    case
+}
+
+fn ei() -> f64 {
+    canonical::HWD05_E_PA * Section::circular_tube(canonical::HWD05_OD_M, canonical::HWD05_WALL_M).second_moment_m4
+}
+
+/// Exact response of mode `(omega, zeta)` to the modal force `p sin(w t)`
+/// from rest at 0: the steady state `p Im(H e^{i w t})`, `H = 1 / (omega^2
+/// - w^2 + 2 i zeta omega w)`, plus the free decay that cancels it at t = 0.
+/// Returns `t -> (q, q')`.
+fn forced_from_rest(omega: f64, zeta: f64, p: f64, w: f64) -> impl Fn(f64) -> (f64, f64) {
+    let (dr, di) = (omega * omega - w * w, 2.0 * zeta * omega * w);
+    let d2 = dr * dr + di * di;
+    let (hr, hi) = (dr / d2, -di / d2);
+    let wd = omega * (1.0 - zeta * zeta).sqrt();
+    let s = zeta * omega;
+    // homogeneous part exp(-s t) (c1 cos wd t + c2 sin wd t)
+    let c1 = -p * hi;
+    let c2 = (-p * w * hr + s * c1) / wd;
+    move |t: f64| {
+        let (sw, cw) = (w * t).sin_cos();
+        let (sd, cd) = (wd * t).sin_cos();
+        let e = (-s * t).exp();
+        let q = p * (hr * sw + hi * cw) + e * (c1 * cd + c2 * sd);
+        let qd = p * w * (hr * cw - hi * sw) + e * (-s * (c1 * cd + c2 * sd) + wd * (-c1 * sd + c2 * cd));
+        (q, qd)
+    }
+}
+
+#[test]
+fn harmonic_history_on_a_static_drag_matches_the_closed_form_response() {
+    // lift a sin(2 pi 10 t), drag s constant, 3 % damping; a support far
+    // out of reach observes node 29. The history's mean is a static load:
+    // the run starts at rest in its deflection, w(a) = s a^2 (6 L^2 - 4 L a
+    // + a^2) / (24 E I) along z, and stays there. In y each mode responds
+    // as the closed form from rest (steady state plus the free decay that
+    // starts it), summed over the modes: its r.m.s. over the analysed
+    // record (the 5 periods after a 0.5 s transient) and the work of the
+    // lift on it, integrated by Simpson's rule on 10 panels per step.
+    // With 1000 steps per forcing period the trapezoidal rule errs by
+    // (w dt)^2 / 12 = 3e-6 at 10 Hz and 3e-5 at the first mode (the
+    // decaying start): tolerance 1e-4 on the r.m.s., 1e-3 on the power, the
+    // in-phase part of a motion that lags the force by 1.4 deg only
+    // (measured: 6e-7 and 3e-5).
+    let (a, s, f) = (0.2, 0.6, 10.0);
+    let w = 2.0 * PI * f;
+    let far = canonical::support(NODE, canonical::flat_bar_pair(1.0), ContactModel::Point);
+    let mut case = history_case(vec![far], |t| a * (w * t).sin(), |_| s, 1.0, 0.5);
+    case.damping = Damping::Uniform(0.03);
+    let prep = simulation::prepare(&case).unwrap();
+    let modes: Vec<_> = (0..prep.basis.n_modes())
+        .map(|i| {
+            let q = forced_from_rest(prep.basis.omega_rad_per_s[i], prep.zeta[i], prep.g_lift[i] * a, w);
+            (prep.basis.shapes[(dof_index(NODE, Dof::Uy), i)], prep.g_lift[i], q)
+        })
+        .collect();
+    let y = |t: f64| modes.iter().map(|(phi, _, q)| phi * q(t).0).sum::<f64>();
+    // lift power on the tube, f(t) sum_i g_i q_i'(t)
+    let power = |t: f64| a * (w * t).sin() * modes.iter().map(|(_, g, q)| g * q(t).1).sum::<f64>();
+    let (k0, k1) = (prep.first_analysed_step, prep.n_steps);
+    let n = (k1 - k0) as f64;
+    let (mut sy, mut syy) = (0.0, 0.0);
+    for k in k0 + 1..=k1 {
+        let v = y(k as f64 * DT);
+        sy += v;
+        syy += v * v;
+    }
+    let rms_y = (syy / n - (sy / n).powi(2)).sqrt();
+    let mut work = 0.0;
+    let h = DT / 10.0;
+    for j in 0..(k1 - k0) * 10 {
+        let t = k0 as f64 * DT + j as f64 * h;
+        work += h / 6.0 * (power(t) + 4.0 * power(t + 0.5 * h) + power(t + h));
+    }
+    let p_in = work / (n * DT);
+    let l = case.tube.length_m();
+    let x = case.tube.node_x_m[NODE];
+    let w_static = s * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * ei());
+    let r = run(&case);
+    let sup = &r.supports[0];
+    let lin = &r.linear_support_inactive;
+    eprintln!(
+        "r.m.s. y {:.7e} m (linear run {:.7e}, closed form {rms_y:.7e}); z: mean {:.6e} m (beam {w_static:.6e}), r.m.s. {:.2e} m; input {:.7e} W, W_tur {:.7e} W ({}), closed form {p_in:.7e} W",
+        sup.rms_displacement_m.y,
+        lin.rms_displacement_m[0][0],
+        sup.mean_displacement_m[1],
+        sup.rms_displacement_m.z,
+        r.energy.input_power_w,
+        r.forcing.w_tur_w,
+        r.forcing.w_tur_source,
+    );
+    let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+    assert_eq!(sup.total.contact_ratio, 0.0);
+    assert!(rel(sup.rms_displacement_m.y, rms_y) < 1e-4, "r.m.s. y");
+    assert!(rel(lin.rms_displacement_m[0][0], rms_y) < 1e-4, "linear run r.m.s. y");
+    assert!(
+        rel(sup.d_rsi_m, rms_y) < 1e-4,
+        "d_rsi: the r.m.s. of the fluctuating part"
+    );
+    // the mean lift over the record is what the decaying start leaves
+    assert!(
+        (sup.mean_displacement_m[0] - sy / n).abs() < 1e-4 * rms_y,
+        "mean lift {} vs {}",
+        sup.mean_displacement_m[0],
+        sy / n
+    );
+    // the 4-mode static flexibility errs by 2.4e-5 against the beam
+    assert!(
+        rel(sup.mean_displacement_m[1], w_static) < 1e-4,
+        "static drag deflection"
+    );
+    // at rest in z: what remains is the round-off of the one-pass variance
+    // of 5000 samples, sqrt(5000 eps) = 1e-6 of the mean; a start away
+    // from the static deflection would leave exp(-zeta w_1 t) = 7 % of it
+    assert!(
+        sup.rms_displacement_m.z < 1e-5 * w_static && lin.rms_displacement_m[0][1] < 1e-5 * w_static,
+        "the static drag must not set the tube vibrating: {:?}",
+        sup.rms_displacement_m
+    );
+    // the energy split: the static drag is a potential, the input is the
+    // harmonic lift's only
+    assert_eq!(r.forcing.w_tur_source, "linear_run");
+    assert!(rel(r.energy.input_power_w, p_in) < 1e-3, "input power");
+    assert!(rel(r.forcing.w_tur_w, p_in) < 1e-3, "input power of the linear run");
+}
+
+/// Damping ratio recovered from a free decay of mode `(omega, zeta)` over
+/// three damped periods: q(m T_d) = exp(-zeta omega m T_d) q(0) for a
+/// start from rest at q(0) = 1.
+fn free_decay_ratio(omega: f64, zeta: f64) -> f64 {
+    let wd = omega * (1.0 - zeta * zeta).sqrt();
+    let steps_per_period = 1000;
+    let dt = 2.0 * PI / wd / steps_per_period as f64;
+    let sys = ModalSystem {
+        omega: vec![omega],
+        zeta: vec![zeta],
+        contact_shapes: vec![],
+        n_contact_dofs: 0,
+        load_patterns: vec![vec![0.0]],
+    };
+    let mut integ = Integrator::new(sys, dt, 1e-9, 1, &mut []);
+    let mut st = integ.initial_state(vec![1.0], vec![0.0], &[0.0], &mut []);
+    let periods = 3;
+    for _ in 0..periods * steps_per_period {
+        integ.step(&mut st, &[0.0], &mut []);
+    }
+    // zeta omega = -ln q / t, and omega = wd / sqrt(1 - zeta^2): solve for
+    // zeta from c = -ln q / (wd t) = zeta / sqrt(1 - zeta^2)
+    let c = -st.q[0].ln() / (wd * periods as f64 * 2.0 * PI / wd);
+    c / (1.0 + c * c).sqrt()
+}
+
+#[test]
+fn per_mode_damping_ratios_follow_their_modes() {
+    // 3 modes per plane, 1 axial, 1 torsion: in ascending frequency y1, z1
+    // (27.8 Hz), y2, z2, y3, z3, torsion, axial; the integrator groups
+    // them by plane. Each ratio given in ascending order must stay with
+    // its mode: recovered from the free decay of the mode the integrator
+    // steps, it is the ratio given at that mode's place in the ascending
+    // list of the modal analysis.
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![], 3, 0.1, 1);
+    case.modes.axial = 1;
+    case.modes.torsion = 1;
+    let given = [0.011, 0.052, 0.023, 0.064, 0.035, 0.076, 0.047, 0.088];
+    case.damping = Damping::PerMode(given.to_vec());
+    let (ascending, _) = simulation::modes_of(&case, None).unwrap();
+    assert_eq!(ascending.n_modes(), given.len());
+    let prep = simulation::prepare(&case).unwrap();
+    let mut moved = 0;
+    for i in 0..prep.basis.n_modes() {
+        let (f, plane) = (prep.basis.frequencies_hz[i], prep.basis.planes[i]);
+        let k = (0..ascending.n_modes())
+            .find(|&k| ascending.frequencies_hz[k] == f && ascending.planes[k] == plane)
+            .expect("the same mode in the ascending basis");
+        if k != i {
+            moved += 1;
+        }
+        let zeta = free_decay_ratio(prep.basis.omega_rad_per_s[i], prep.zeta[i]);
+        eprintln!(
+            "mode {i} ({plane:?}, {f:.1} Hz, ascending place {k}): free decay zeta {zeta:.6}, given {}",
+            given[k]
+        );
+        // the trapezoidal rule's decay per step errs by (omega dt)^2 / 12 =
+        // 3e-6 relative at 1000 steps per period
+        assert!(
+            (zeta - given[k]).abs() < 1e-4 * given[k],
+            "{plane:?} mode at {f:.1} Hz: decays with zeta = {zeta}, given {}",
+            given[k]
+        );
+    }
+    assert!(
+        moved >= 4,
+        "the grouping must reorder the modes for this test to mean anything"
+    );
+}
+
+#[test]
+fn energy_balance_of_a_tube_sliding_on_a_bar() {
+    // the static drag (0.6 N/m) holds node 29 on a bar at 90 deg (normal
+    // +z, no clearance, K = 500 N/m, softer than the tube there, so it
+    // never leaves the bar) while a 10 Hz lift, 3.5 times what friction can
+    // hold, makes it slide along the bar (along y). Velocity-limited
+    // friction (mu = 0.2, V0 = 1 um/s), no impact damping. The response is
+    // periodic: over the 5 periods analysed the stored energy returns, so
+    // the input power is the modal damping plus the contact dissipation, and
+    // the contact dissipates only by friction. Two independent books: the
+    // integrator's work of the contact forces on the modal coordinates, and
+    // the friction power -F . v_slide of the contact outputs sampled at the
+    // steps.
+    let mu = 0.2;
+    let mut sup = canonical::support(
+        NODE,
+        SupportGeometry::Bars(vec![Bar {
+            normal_angle_rad: 0.5 * PI,
+            clearance_m: 0.0,
+        }]),
+        ContactModel::Point,
+    );
+    sup.contact_stiffness_n_per_m = 500.0;
+    sup.friction = Friction::VelocityLimited { mu, v0_m_per_s: 1e-6 };
+    let w = 2.0 * PI * 10.0;
+    let mut case = history_case(vec![sup], |t| 0.1 * (w * t).sin(), |_| 0.6, 1.5, 1.0);
+    case.damping = Damping::Uniform(0.05);
+    let r = run(&case);
+    let e = &r.energy;
+    let t = &r.supports[0].total;
+    eprintln!(
+        "input {:.6e} W = modal damping {:.6e} W + contact {:.6e} W (stored change {:.2e} J); friction power {:.6e} W, mu W_N {:.6e} W; contact ratio {}",
+        e.input_power_w,
+        e.modal_damping_power_w,
+        e.contact_dissipated_power_w,
+        e.stored_energy_change_j,
+        t.friction_power_w,
+        mu * t.normal_work_rate_w,
+        t.contact_ratio
+    );
+    assert_eq!(t.contact_ratio, 1.0, "the drag keeps the tube on the bar");
+    assert!(t.normal_work_rate_w > 0.0, "the tube slides");
+    assert!(e.relative_residual < 1e-9, "bookkeeping {:e}", e.relative_residual);
+    let bal = (e.input_power_w - e.modal_damping_power_w - e.contact_dissipated_power_w).abs() / e.input_power_w;
+    assert!(
+        bal < 1e-3,
+        "periodic steady state: input - dissipated = {:.2e} of input",
+        bal
+    );
+    assert!(
+        e.contact_dissipated_power_w > 0.1 * e.input_power_w,
+        "friction takes a good share"
+    );
+    // the sampled power and the trapezoidal work of one step differ by
+    // O(dt^2) terms of a motion smooth at the step scale (measured 3e-6)
+    let fr = (t.friction_power_w - e.contact_dissipated_power_w).abs() / e.contact_dissipated_power_w;
+    assert!(
+        fr < 1e-4,
+        "friction power {} vs contact dissipation {}",
+        t.friction_power_w,
+        e.contact_dissipated_power_w
+    );
+    // sliding faster than V0 but near the reversals, the friction is mu Fn
+    // (measured: mu W_N is 1e-4 above the friction power)
+    assert!(t.friction_power_w <= mu * t.normal_work_rate_w);
+    assert!(t.friction_power_w > 0.99 * mu * t.normal_work_rate_w);
+}

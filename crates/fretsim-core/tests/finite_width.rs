@@ -58,6 +58,12 @@ fn narrow_support_approaches_the_single_point_model() {
     // models are nearly the same system, but the impacting response is
     // chaotic and scatters by about 10 % between short records, so the
     // comparison is of sums over two seeds of 3 s
+    //
+    // Each seed is also compared alone: the two runs see the same forcing
+    // but, the response being chaotic, drift apart into two samples of the
+    // same statistics, whose sampling spread on one record is 3-8 % (the
+    // physics notes' ensembles): within 10 % per seed (measured -4.0 % and
+    // +3.8 %), so that errors of opposite sign cannot cancel in the sum.
     let w = 0.05 * d;
     let (mut fp, mut fw) = (0.0, 0.0);
     for seed in [11, 12] {
@@ -68,6 +74,10 @@ fn narrow_support_approaches_the_single_point_model() {
             narrow.supports[0].total.rms_impact_force_n,
         );
         eprintln!("seed {seed}: w/D = 0.05: F_rms {n:.4e} N vs point {p:.4e} N");
+        assert!(
+            p > 0.0 && (n - p).abs() < 0.10 * p,
+            "seed {seed}: finite width {n} vs point {p}"
+        );
         fp += p;
         fw += n;
     }
@@ -148,9 +158,25 @@ fn segment_plus_edge_against_point(law: EdgeContact, bound: f64) {
             frms(&wide, "edge"),
             fw / fp
         );
+        // the support force is the sum of the segment and edge forces at
+        // every step, both >= 0: its mean square lies between the sum of
+        // theirs and the square of the sum of their r.m.s. values
+        let (fs, fe) = (frms(&wide, "segment"), frms(&wide, "edge"));
+        assert!(
+            fw * fw >= (fs * fs + fe * fe) * (1.0 - 1e-12) && fw <= (fs + fe) * (1.0 + 1e-12),
+            "seed {seed}: total {fw} N is not the sum of segment {fs} N and edge {fe} N"
+        );
+        // at C/d_rsi = 0.2 edge contact is near its peak (HWD05 Figs. 7b,
+        // 8b) and the two components are of the same order: the edge force
+        // is a tenth to a half of the total r.m.s. (measured 0.25-0.30 with
+        // the paper's law, 0.17-0.19 with the distributed one)
+        assert!(
+            (0.1..0.5).contains(&(fe / fw)),
+            "seed {seed}: edge force {fe} N of a total {fw} N"
+        );
         sp += fp;
         sw += fw;
-        se += frms(&wide, "edge");
+        se += fe;
     }
     let rel = (sw - sp).abs() / sp;
     eprintln!("{law:?}: mean over seeds: finite width / point = {:.3}", sw / sp);
@@ -177,11 +203,26 @@ fn zero_clearance_gives_segment_contact_only() {
 
 #[test]
 fn gap_stiffness_has_a_weak_effect_on_the_impact_force() {
-    // the paper's set-up with the edge spring at its default; HWD05 report
-    // +3.7 % for K_g 1e8 -> 5e8 N/m^2 (measured here: +4.3 to +5.2 % over
-    // four seeds). A flat-bar pair without static drag is an
-    // impact-dominated regime where the r.m.s. force grows with stiffness
-    // (+2 to +30 % between seeds there).
+    // the paper's set-up (the drag presses the tube into the V of the
+    // bars at 30 and 150 deg); HWD05 report +3.7 % for K_g 1e8 -> 5e8
+    // N/m^2 (measured here: +0.9 and +1.0 %). A flat-bar pair without
+    // static drag is an impact-dominated regime where the r.m.s. force
+    // grows with stiffness (+2 to +30 % between seeds there).
+    //
+    // The sign and a band: a stiffer support raises the force, and by more
+    // than its static part alone. The drag's reaction is the tube's free
+    // deflection over the tube and support compliances in series; the V
+    // is K_g w / 2 stiff along z (two bars at 60 deg from z), the tube
+    // a^3 / (3 E I) compliant at the support, so the static force grows by
+    // (c_tube + 2/(1e8 w)) / (c_tube + 2/(5e8 w)) - 1 = +0.17 %. A model
+    // that ignored K_g would give 0; "a few per cent" in HWD05 bounds it
+    // at 10 %.
+    let a = canonical::hwd05_cantilever().node_x_m[canonical::HWD05_CANTILEVER_SUPPORT_NODE];
+    let section = fretsim_core::tube::Section::circular_tube(canonical::HWD05_OD_M, canonical::HWD05_WALL_M);
+    let c_tube = a.powi(3) / (3.0 * canonical::HWD05_E_PA * section.second_moment_m4);
+    let c_v = |kg: f64| 2.0 / (kg * 0.015);
+    let static_rise = (c_tube + c_v(1e8)) / (c_tube + c_v(5e8)) - 1.0;
+    assert!((static_rise - 1.7e-3).abs() < 1e-4, "static part {static_rise}");
     for seed in [11, 12] {
         let f = |kg: f64| {
             run(&paper_lattice(width(0.015, kg), seed)).supports[0]
@@ -189,12 +230,13 @@ fn gap_stiffness_has_a_weak_effect_on_the_impact_force() {
                 .rms_impact_force_n
         };
         let (a, b) = (f(1e8), f(5e8));
-        let rel = (b - a).abs() / a;
+        let rel = (b - a) / a;
         eprintln!(
-            "seed {seed}: K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:.1} %)",
-            rel * 100.0
+            "seed {seed}: K_g 1e8 -> 5e8 N/m^2: F_rms {a:.4e} -> {b:.4e} N ({:+.2} %; static part {:+.2} %)",
+            rel * 100.0,
+            static_rise * 100.0
         );
-        assert!(a > 0.0 && rel < 0.10, "seed {seed}: {a} -> {b}");
+        assert!(a > 0.0 && rel > static_rise && rel < 0.10, "seed {seed}: {a} -> {b}");
     }
 }
 
@@ -288,6 +330,27 @@ fn friction_power_equals_mu_times_normal_work_rate_while_sliding() {
         assert!(s.normal_work_rate_w > 0.0);
         assert!(rel < 1e-3, "{t}: relative difference {rel:e}");
     }
+    // both sides above come from the same contact outputs; an independent
+    // book is the integrator's: the work of the contact forces on the modal
+    // coordinates less the change of the contact springs' energy. With no
+    // impact damping and the conservative distributed law, the contact
+    // dissipates by friction only. The books differ by the trapezoidal
+    // error of the segment force's work (nonlinear in the displacement as
+    // the contact length changes) and by the steps an impact starts or ends
+    // within (measured 0.16 %): within 1 %.
+    let total = &r.supports[0].total;
+    let diss = r.energy.contact_dissipated_power_w;
+    let rel = (total.friction_power_w - diss).abs() / diss;
+    eprintln!(
+        "friction power {:.6e} W, contact dissipation of the energy balance {diss:.6e} W ({:.2} %)",
+        total.friction_power_w,
+        rel * 100.0
+    );
+    assert!(
+        rel < 0.01,
+        "friction power {} vs contact dissipation {diss}",
+        total.friction_power_w
+    );
 }
 
 /// First response peak with zero clearance and a stiff support: clamped-like

@@ -453,7 +453,16 @@ mod tests {
         el.q[0] = -2.0e-6;
         el.q[6] = 3.0e-6; // node 1 moved outward: s slightly < 1 ...
         let g = edge_gap(&el, C, 1.0);
-        assert!(g.xi_b <= 1.0);
+        // B is the foot of the perpendicular from the edge point (LE, C)
+        // to the chord from (q0, n0) to (LE + q6, n1) in the (x, n) plane,
+        // at s = ((LE + 2e-6)(LE + 5e-6) + 4e-5 x 1e-4) / ((LE + 5e-6)^2 +
+        // 1e-4^2) = 0.999840 by hand: inside the element, not clamped
+        assert!(!g.clamped && (g.xi_b - 0.99984).abs() < 1e-5, "{g:?}");
+        let chord = (LE + el.q[6] - el.q[0], el.q[7] - el.q[1]);
+        let b = (el.q[0] + g.xi_b * chord.0, el.q[1] + g.xi_b * chord.1);
+        let to_edge = (LE - b.0, C - b.1);
+        let dot = to_edge.0 * chord.0 + to_edge.1 * chord.1;
+        assert!(dot.abs() <= 1e-12 * to_edge.0.hypot(to_edge.1) * chord.0.hypot(chord.1));
         el.q[6] = -3.0e-6; // ... or beyond: clamped to the NCN itself
         let g = edge_gap(&el, C, 1.0);
         assert!(g.clamped && g.xi_b == 1.0);

@@ -320,7 +320,16 @@ fn malformed_cases_are_rejected_with_the_field_and_value() {
             failures.push(format!("{}: got\n{msg}", bad.name));
         }
     }
-    assert!(CASES.len() >= 25);
+    // each row is its own case: no name or expected message twice (a
+    // copied row that was never edited)
+    for (i, a) in CASES.iter().enumerate() {
+        for b in &CASES[..i] {
+            assert_ne!(a.name, b.name, "two rows named {:?}", a.name);
+            if let (Exact(x), Exact(y)) = (&a.expect, &b.expect) {
+                assert_ne!(x, y, "{:?} and {:?} expect the same message", a.name, b.name);
+            }
+        }
+    }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }
 

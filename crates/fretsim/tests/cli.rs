@@ -147,7 +147,7 @@ fn malformed_cases_exit_with_code_2_and_name_the_field() {
         (
             "unknown friction model",
             set_line(&b, "model = \"force_balance\"", "model = \"sticky\""),
-            "model",
+            "supports[0].friction.model = \"sticky\"",
         ),
         (
             "width with point model",
@@ -185,8 +185,17 @@ fn malformed_cases_exit_with_code_2_and_name_the_field() {
             "excitation.density_kg_per_m3",
         ),
     ];
-    assert!(cases.len() >= 20);
+    // the unedited case is valid, so each failure below is its edit's
+    let p = dir.join("base.toml");
+    std::fs::write(&p, &b).unwrap();
+    let o = Command::new(exe()).arg("check").arg(&p).output().unwrap();
+    assert!(
+        o.status.success(),
+        "the base case must pass: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     for (what, text, needle) in &cases {
+        assert_ne!(text, &b, "{what}: the edit changed nothing");
         let p = dir.join("case.toml");
         std::fs::write(&p, text).unwrap();
         for cmd in ["check", "run"] {
@@ -309,6 +318,7 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
     assert!(s["by_type"]["segment"]["rms_contact_pressure_N_per_m"].is_number());
     assert!(s["by_type"]["edge"]["rms_impact_force_N"].is_number());
     assert!(s["dimensionless"]["width_over_diameter"].is_number());
+    check_summary_values(&a);
     let ts = std::fs::read_to_string(dir.join("a/timeseries.csv")).unwrap();
     let mut lines = ts.lines();
     let first = lines.next().unwrap();
@@ -333,4 +343,128 @@ fn same_case_and_seed_give_identical_results_with_1_or_2_threads() {
         a["supports"][0]["rms_displacement_m"],
         d["supports"][0]["rms_displacement_m"]
     );
+}
+
+/// `|a - b| <= 1e-12 |b|`: quantities that are the same arithmetic on the
+/// same numbers, up to the last bits of a division.
+fn same(a: f64, b: f64, what: &str) {
+    assert!((a - b).abs() <= 1e-12 * b.abs(), "{what}: {a:e} vs {b:e}");
+}
+
+/// The values of the short cantilever's summary against what they must be:
+/// the case's own numbers (node 29 of 30 on 0.617 m, w = 15 mm, D = 15.88
+/// mm, C = 2 um, Cd = 1 in air at 8 m/s), the dimensionless values
+/// recomputed from the dimensional ones with the definitions of HWD05
+/// Sect. 3, the identities between the statistics, and the static drag
+/// deflection of the linear run against the cantilever formula.
+fn check_summary_values(v: &serde_json::Value) {
+    let num = |x: &serde_json::Value| x.as_f64().unwrap_or_else(|| panic!("not a number: {x}"));
+    let s = &v["supports"][0];
+    let l = 0.617;
+    assert_eq!(s["node"], 29);
+    same(num(&s["x_m"]), 29.0 * l / 30.0, "x_m");
+    // d_rsi: the linear run's resultant r.m.s. at the support
+    let d_rsi = num(&s["d_rsi_m"]);
+    same(
+        d_rsi,
+        num(&v["linear_support_inactive"]["rms_displacement_m"][0][2]),
+        "d_rsi",
+    );
+    let c = num(&s["clearance_m"]);
+    same(c, 2.0e-6, "clearance");
+    same(num(&s["clearance_over_d_rsi"]), c / d_rsi, "C / d_rsi");
+    let dim = &s["dimensionless"];
+    same(num(&dim["clearance"]), c / d_rsi, "dimensionless clearance");
+    same(num(&dim["width_over_diameter"]), 0.015 / 0.01588, "w / D");
+    let f_tur = num(&v["forcing"]["f_tur_n_per_m"]);
+    let w_tur = num(&v["forcing"]["w_tur_W"]);
+    assert!(f_tur > 0.0 && w_tur > 0.0);
+    same(
+        num(&dim["rms_impact_force"]),
+        num(&s["rms_impact_force_N"]) / (f_tur * l),
+        "F_rms / (F_tur L)",
+    );
+    same(
+        num(&dim["normal_work_rate"]),
+        num(&s["normal_work_rate_W"]) / w_tur,
+        "W_N / W_tur",
+    );
+    let seg = &s["by_type"]["segment"];
+    let edge = &s["by_type"]["edge"];
+    same(
+        num(&dim["contact_pressure"]),
+        num(&seg["rms_contact_pressure_N_per_m"]) / f_tur,
+        "P_imp / P_tur",
+    );
+    for (t, st) in [("segment", seg), ("edge", edge)] {
+        let d = &dim["by_type"][t];
+        same(
+            num(&d["rms_impact_force"]),
+            num(&st["rms_impact_force_N"]) / (f_tur * l),
+            t,
+        );
+        same(num(&d["normal_work_rate"]), num(&st["normal_work_rate_W"]) / w_tur, t);
+    }
+    // statistics: impacts per second times mean duration is the contact
+    // ratio; the r.m.s. over contact time, scaled by the contact ratio, is
+    // the r.m.s. over the record; the support total sums the types
+    for st in [s, seg, edge] {
+        let ratio = num(&st["contact_ratio"]);
+        assert!(ratio > 0.0 && ratio < 1.0, "contact ratio {ratio}");
+        same(
+            num(&st["impacts_per_s"]) * num(&st["mean_contact_duration_s"]),
+            ratio,
+            "impacts x duration",
+        );
+        same(
+            num(&st["rms_impact_force_in_contact_N"]).powi(2) * ratio,
+            num(&st["rms_impact_force_N"]).powi(2),
+            "r.m.s. in contact",
+        );
+        let (mean, rms, max) = (
+            num(&st["mean_impact_force_N"]),
+            num(&st["rms_impact_force_N"]),
+            num(&st["max_impact_force_N"]),
+        );
+        assert!(mean <= rms && rms <= max, "mean {mean} <= r.m.s. {rms} <= max {max}");
+    }
+    for key in ["mean_impact_force_N", "normal_work_rate_W", "friction_power_W"] {
+        same(num(&s[key]), num(&seg[key]) + num(&edge[key]), key);
+    }
+    let r = num(&s["contact_ratio"]);
+    let (rs, re) = (num(&seg["contact_ratio"]), num(&edge["contact_ratio"]));
+    assert!(r >= rs.max(re) && r <= rs + re, "contact ratio {r} from {rs} and {re}");
+    let rms = &s["rms_displacement_m"];
+    same(
+        num(&rms["resultant"]).powi(2),
+        num(&rms["y"]).powi(2) + num(&rms["z"]).powi(2),
+        "resultant r.m.s.",
+    );
+    // energy: the dissipated power is its two parts, and the residual is
+    // |input - dissipated - stored change / T| / input over T = 0.3 s
+    let e = &v["energy"];
+    let (input, diss) = (num(&e["input_power_W"]), num(&e["dissipated_power_W"]));
+    same(
+        diss,
+        num(&e["modal_damping_power_W"]) + num(&e["contact_dissipated_power_W"]),
+        "dissipated power",
+    );
+    let t = num(&v["solver"]["dt_s"]) * (num(&v["solver"]["steps"]) - (0.1 / num(&v["solver"]["dt_s"])).round());
+    let residual = (input - diss - num(&e["stored_energy_change_J"]) / t).abs() / input;
+    assert!(residual < 1e-9, "energy residual {residual:e}");
+    assert!(num(&e["relative_residual"]) < 1e-9);
+    // the static drag 0.5 rho U^2 D Cd deflects the free tube at the
+    // support by q a^2 (6 L^2 - 4 L a + a^2) / (24 E I) along +z; the
+    // linear run's mean over 0.3 s carries the drag fluctuation's mean,
+    // a narrow-band response at 27.8 Hz (sigma_z 3e-6 m) averaged over 8
+    // periods, below 1e-7 m: within 1 %
+    let q = 0.5 * 1.18 * 8.0f64.powi(2) * 0.01588;
+    let (ro, ri): (f64, f64) = (0.5 * 0.01588, 0.5 * 0.01588 - 0.0008);
+    let ei = 106e9 * std::f64::consts::PI / 4.0 * (ro.powi(4) - ri.powi(4));
+    let a = 29.0 * l / 30.0;
+    let w = q * a * a * (6.0 * l * l - 4.0 * l * a + a * a) / (24.0 * ei);
+    let mean = &v["linear_support_inactive"]["mean_displacement_m"][0];
+    let z = num(&mean[1]);
+    assert!((z - w).abs() < 0.01 * w, "static drag deflection {z:e} m vs {w:e} m");
+    assert!(num(&mean[0]).abs() < 0.01 * w, "no mean lift: {}", mean[0]);
 }

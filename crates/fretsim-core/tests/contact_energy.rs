@@ -277,7 +277,10 @@ fn a_pressed_tube_sticks_below_mu_fn_and_slides_above() {
             t.mean_impact_force_n, fn_expected, t.normal_work_rate_w
         );
         assert!(t.contact_ratio == 1.0);
-        assert!((t.mean_impact_force_n - fn_expected).abs() < 0.02 * fn_expected);
+        // the prop is the contact spring K = 1e6 N/m in series with the
+        // tube's tip compliance L^3 / (3 E I) = 6.8e-4 m/N: Fn is 0.15 %
+        // below the rigid prop's (measured 0.13 %); within 0.5 %
+        assert!((t.mean_impact_force_n - fn_expected).abs() < 0.005 * fn_expected);
         assert_eq!(t.normal_work_rate_w, 0.0, "{law:?}: the tube must stick for good");
         // above: three times the limit; the tube slides, and the work rate
         // from the contact outputs (Fn |v_slide|) agrees with the friction
@@ -294,6 +297,11 @@ fn a_pressed_tube_sticks_below_mu_fn_and_slides_above() {
             100.0 * rel
         );
         assert!(t.normal_work_rate_w > 0.0);
-        assert!(rel < 0.02, "{law:?}: W_N {} vs {from_balance}", t.normal_work_rate_w);
+        // with mu_s = mu_d the sliding friction is mu Fn exactly and
+        // adherence adds nothing to either book (no adherence damping; a
+        // force-balance stick does not move), so the two agree up to the
+        // sampled power against the step's trapezoidal work (measured
+        // 5e-5): within 1e-3
+        assert!(rel < 1e-3, "{law:?}: W_N {} vs {from_balance}", t.normal_work_rate_w);
     }
 }

@@ -70,43 +70,70 @@ fn forced_from_rest(omega: f64, zeta: f64, p: f64, w: f64) -> impl Fn(f64) -> (f
 
 #[test]
 fn harmonic_history_on_a_static_drag_matches_the_closed_form_response() {
-    // lift a sin(2 pi 10 t), drag s constant, 3 % damping; a support far
-    // out of reach observes node 29. The history's mean is a static load:
-    // the run starts at rest in its deflection, w(a) = s a^2 (6 L^2 - 4 L a
-    // + a^2) / (24 E I) along z, and stays there. In y each mode responds
-    // as the closed form from rest (steady state plus the free decay that
-    // starts it), summed over the modes: its r.m.s. over the analysed
-    // record (the 5 periods after a 0.5 s transient) and the work of the
-    // lift on it, integrated by Simpson's rule on 10 panels per step.
-    // With 1000 steps per forcing period the trapezoidal rule errs by
-    // (w dt)^2 / 12 = 3e-6 at 10 Hz and 3e-5 at the first mode (the
-    // decaying start): tolerance 1e-4 on the r.m.s., 1e-3 on the power, the
-    // in-phase part of a motion that lags the force by 1.4 deg only
-    // (measured: 6e-7 and 3e-5).
-    let (a, s, f) = (0.2, 0.6, 10.0);
-    let w = 2.0 * PI * f;
+    // lift a sin(2 pi 10 t), drag s + b sin(2 pi 13 t), 3 % damping; a
+    // support far out of reach observes node 29. The history's mean, the
+    // drag s, is a static load: the run starts at rest in its deflection,
+    // w(a) = s a^2 (6 L^2 - 4 L a + a^2) / (24 E I) along +z. Each mode
+    // then responds to the fluctuating forces as the closed form from rest
+    // (steady state plus the free decay that starts it), summed over the
+    // modes: means and r.m.s. values over the analysed record (0.5 s after
+    // a 0.5 s transient), and the work of the fluctuating forces on it,
+    // integrated by Simpson's rule on 10 panels per step. With 1000 steps
+    // per lift period the trapezoidal rule errs by (w dt)^2 / 12 = 3e-6 at
+    // 10 Hz and 3e-5 at the first mode (the decaying start): tolerance 1e-4
+    // on displacements, 1e-3 on the power, the in-phase part of motions
+    // lagging their forces by 1.4 and 2.1 deg only (measured: 1e-6 and
+    // 3e-5).
+    let (a, s, b) = (0.2, 0.6, 0.06);
+    let (wy, wz) = (2.0 * PI * 10.0, 2.0 * PI * 13.0);
     let far = canonical::support(NODE, canonical::flat_bar_pair(1.0), ContactModel::Point);
-    let mut case = history_case(vec![far], |t| a * (w * t).sin(), |_| s, 1.0, 0.5);
+    let mut case = history_case(vec![far], |t| a * (wy * t).sin(), |t| s + b * (wz * t).sin(), 1.0, 0.5);
     case.damping = Damping::Uniform(0.03);
     let prep = simulation::prepare(&case).unwrap();
     let modes: Vec<_> = (0..prep.basis.n_modes())
         .map(|i| {
-            let q = forced_from_rest(prep.basis.omega_rad_per_s[i], prep.zeta[i], prep.g_lift[i] * a, w);
-            (prep.basis.shapes[(dof_index(NODE, Dof::Uy), i)], prep.g_lift[i], q)
+            let (w, z) = (prep.basis.omega_rad_per_s[i], prep.zeta[i]);
+            let (gy, gz) = (prep.g_lift[i], prep.g_drag[i]);
+            let (qy, qz) = (forced_from_rest(w, z, gy * a, wy), forced_from_rest(w, z, gz * b, wz));
+            let phi = |d: Dof| prep.basis.shapes[(dof_index(NODE, d), i)];
+            let q = move |t: f64| {
+                let (u, v) = (qy(t), qz(t));
+                (u.0 + v.0, u.1 + v.1)
+            };
+            ([phi(Dof::Uy), phi(Dof::Uz)], [gy, gz], q)
         })
         .collect();
-    let y = |t: f64| modes.iter().map(|(phi, _, q)| phi * q(t).0).sum::<f64>();
-    // lift power on the tube, f(t) sum_i g_i q_i'(t)
-    let power = |t: f64| a * (w * t).sin() * modes.iter().map(|(_, g, q)| g * q(t).1).sum::<f64>();
+    // dynamic displacement at the support node, and the power of the
+    // fluctuating forces f . sum_i g_i q_i'
+    let disp = |t: f64| {
+        let mut d = [0.0; 2];
+        for (phi, _, q) in &modes {
+            let qi = q(t).0;
+            d[0] += phi[0] * qi;
+            d[1] += phi[1] * qi;
+        }
+        d
+    };
+    let power = |t: f64| {
+        let f = [a * (wy * t).sin(), b * (wz * t).sin()];
+        modes
+            .iter()
+            .map(|(_, g, q)| (f[0] * g[0] + f[1] * g[1]) * q(t).1)
+            .sum::<f64>()
+    };
     let (k0, k1) = (prep.first_analysed_step, prep.n_steps);
     let n = (k1 - k0) as f64;
-    let (mut sy, mut syy) = (0.0, 0.0);
+    let (mut sum, mut sq) = ([0.0; 2], [0.0; 2]);
     for k in k0 + 1..=k1 {
-        let v = y(k as f64 * DT);
-        sy += v;
-        syy += v * v;
+        let d = disp(k as f64 * DT);
+        for c in 0..2 {
+            sum[c] += d[c];
+            sq[c] += d[c] * d[c];
+        }
     }
-    let rms_y = (syy / n - (sy / n).powi(2)).sqrt();
+    let mean = [sum[0] / n, sum[1] / n];
+    let var = [sq[0] / n - mean[0].powi(2), sq[1] / n - mean[1].powi(2)];
+    let (rms_y, rms_z) = (var[0].sqrt(), var[1].sqrt());
     let mut work = 0.0;
     let h = DT / 10.0;
     for j in 0..(k1 - k0) * 10 {
@@ -121,45 +148,51 @@ fn harmonic_history_on_a_static_drag_matches_the_closed_form_response() {
     let sup = &r.supports[0];
     let lin = &r.linear_support_inactive;
     eprintln!(
-        "r.m.s. y {:.7e} m (linear run {:.7e}, closed form {rms_y:.7e}); z: mean {:.6e} m (beam {w_static:.6e}), r.m.s. {:.2e} m; input {:.7e} W, W_tur {:.7e} W ({}), closed form {p_in:.7e} W",
+        "r.m.s. ({:.7e}, {:.7e}) m (linear run ({:.7e}, {:.7e}), closed form ({rms_y:.7e}, {rms_z:.7e})); mean ({:.6e}, {:.6e}) m (closed form ({:.6e}, {:.6e})); input {:.7e} W, W_tur {:.7e} W ({}), closed form {p_in:.7e} W",
         sup.rms_displacement_m.y,
-        lin.rms_displacement_m[0][0],
-        sup.mean_displacement_m[1],
         sup.rms_displacement_m.z,
+        lin.rms_displacement_m[0][0],
+        lin.rms_displacement_m[0][1],
+        sup.mean_displacement_m[0],
+        sup.mean_displacement_m[1],
+        mean[0],
+        w_static + mean[1],
         r.energy.input_power_w,
         r.forcing.w_tur_w,
         r.forcing.w_tur_source,
     );
     let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
     assert_eq!(sup.total.contact_ratio, 0.0);
-    assert!(rel(sup.rms_displacement_m.y, rms_y) < 1e-4, "r.m.s. y");
-    assert!(rel(lin.rms_displacement_m[0][0], rms_y) < 1e-4, "linear run r.m.s. y");
+    for (got, what) in [
+        ([sup.rms_displacement_m.y, sup.rms_displacement_m.z], "support"),
+        (
+            [lin.rms_displacement_m[0][0], lin.rms_displacement_m[0][1]],
+            "linear run",
+        ),
+    ] {
+        assert!(rel(got[0], rms_y) < 1e-4, "{what}: r.m.s. y {} vs {rms_y}", got[0]);
+        assert!(rel(got[1], rms_z) < 1e-4, "{what}: r.m.s. z {} vs {rms_z}", got[1]);
+    }
     assert!(
-        rel(sup.d_rsi_m, rms_y) < 1e-4,
-        "d_rsi: the r.m.s. of the fluctuating part"
+        rel(sup.d_rsi_m, rms_y.hypot(rms_z)) < 1e-4,
+        "d_rsi: the resultant r.m.s. of the fluctuating part"
     );
-    // the mean lift over the record is what the decaying start leaves
+    // the mean lift over the record is what the decaying start leaves;
+    // the mean drag deflection is the static one (the 4-mode static
+    // flexibility errs by 2.4e-5 against the beam formula) plus that
     assert!(
-        (sup.mean_displacement_m[0] - sy / n).abs() < 1e-4 * rms_y,
+        (sup.mean_displacement_m[0] - mean[0]).abs() < 1e-4 * rms_y,
         "mean lift {} vs {}",
         sup.mean_displacement_m[0],
-        sy / n
+        mean[0]
     );
-    // the 4-mode static flexibility errs by 2.4e-5 against the beam
     assert!(
-        rel(sup.mean_displacement_m[1], w_static) < 1e-4,
-        "static drag deflection"
-    );
-    // at rest in z: what remains is the round-off of the one-pass variance
-    // of 5000 samples, sqrt(5000 eps) = 1e-6 of the mean; a start away
-    // from the static deflection would leave exp(-zeta w_1 t) = 7 % of it
-    assert!(
-        sup.rms_displacement_m.z < 1e-5 * w_static && lin.rms_displacement_m[0][1] < 1e-5 * w_static,
-        "the static drag must not set the tube vibrating: {:?}",
-        sup.rms_displacement_m
+        rel(sup.mean_displacement_m[1], w_static + mean[1]) < 1e-4,
+        "mean drag deflection"
     );
     // the energy split: the static drag is a potential, the input is the
-    // harmonic lift's only
+    // fluctuating forces' only, in the run and in the linear run that gives
+    // W_tur for a measured history
     assert_eq!(r.forcing.w_tur_source, "linear_run");
     assert!(rel(r.energy.input_power_w, p_in) < 1e-3, "input power");
     assert!(rel(r.forcing.w_tur_w, p_in) < 1e-3, "input power of the linear run");

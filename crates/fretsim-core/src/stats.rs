@@ -315,13 +315,18 @@ mod tests {
             assert!(close(s.friction_power_w, 3.2e-5), "{s:?}");
             assert_eq!(s.rms_contact_pressure_n_per_m, None);
         }
-        // no segment or edge contact in a point support
+        // no segment or edge contact in a point support: zeros, not the
+        // NaN of 0/0 (summaries must stay finite)
         for t in [ContactType::Segment, ContactType::Edge] {
             let s = acc.by_type[t.index()].finish(1.0, true);
             assert_eq!(s.contact_ratio, 0.0);
             assert_eq!(s.impacts_per_s, 0.0);
             assert_eq!(s.mean_contact_duration_s, 0.0);
+            assert_eq!(s.rms_impact_force_n, 0.0);
+            assert_eq!(s.rms_impact_force_in_contact_n, 0.0);
+            assert_eq!(s.max_impact_force_n, 0.0);
             assert_eq!(s.rms_contact_pressure_n_per_m, Some(0.0));
+            assert_eq!(s.mean_contact_length_m, Some(0.0));
         }
     }
 
@@ -387,6 +392,11 @@ mod tests {
         assert_eq!(edge.impacts_per_s, 2.0);
         assert!(close(edge.mean_contact_duration_s, 9.0 * 5e-4 / 2.0), "{edge:?}");
         assert_eq!(edge.max_impact_force_n, 0.8);
+        // an edge contact has no contact length: it adds nothing to the
+        // pressure of Eq. (34), which divides by the length
+        let edge_p = acc.by_type[ContactType::Edge.index()].finish(t, true);
+        assert_eq!(edge_p.rms_contact_pressure_n_per_m, Some(0.0));
+        assert_eq!(edge_p.mean_contact_length_m, Some(0.0));
         // sum F^2 = 5 x 0.25 + 4 x 0.64 = 3.81 N^2 over 2000 samples
         assert!(close(edge.rms_impact_force_n, (3.81f64 / 2000.0).sqrt()), "{edge:?}");
         // segment: onsets at 505 (the switch from edge) and 1500, 40 steps

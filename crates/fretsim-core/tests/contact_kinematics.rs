@@ -271,9 +271,9 @@ fn friction_opposes_the_sliding_of_the_surface() {
         ff,
         "torsion: generalized forces",
     );
-    // a slope rate along n (sy' = 1) moves the surface point along -x:
-    // friction along +x, and its moment about the centre line -R f_a n on
-    // the slopes
+    // a slope rate sy' = 1 (n . s' = cos 30 deg > 0) moves the surface
+    // point along -x: friction along +x, and its moment about the centre
+    // line -R f_a n on the slopes
     let f = forces(&mut s, &u, &point_rates(0.0, [0.0; 2], 0.0, [1.0, 0.0]));
     assert_close(&s.outputs()[0].friction_n, &[0.0, ff], ff, "bending: friction");
     assert_close(

@@ -1,8 +1,8 @@
 //! The measured-history path and the modal damping against closed forms:
-//! the steady state of a harmonic lift on top of a static drag (the
-//! history's mean is a static load), per-mode damping ratios recovered
-//! from the free decay of each mode, and the energy balance of a tube
-//! sliding on a bar (input = modal damping + contact dissipation, the
+//! the response from rest to harmonic lift and drag on top of a static
+//! drag (the history's mean is a static load), per-mode damping ratios
+//! recovered from the free decay of each mode, and the energy balance of a
+//! tube sliding on a bar (input = modal damping + contact dissipation, the
 //! contact dissipation being the friction power).
 
 use fretsim_core::canonical;

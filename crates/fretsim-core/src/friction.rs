@@ -132,7 +132,6 @@ pub fn trial(law: &Friction, slot: &FrictionSlot, fn_n: f64, v: [f64; 2], pos: [
             // explicit force against the trial velocity chatters when the
             // sliding velocity is near zero); a contact that stops within
             // the step enters adherence at the commit
-            let _ = (stiffness_n_per_m, damping_n_s_per_m);
             FrictionTrial::Implicit {
                 capacity_n: mu_dynamic * fn_n,
                 static_capacity: false,

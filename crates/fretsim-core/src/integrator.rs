@@ -920,23 +920,35 @@ const NEWTON_MAX: u32 = 40;
 /// Iteration cap of the Aitken-relaxed fallback.
 const AITKEN_MAX: u32 = 100;
 
+/// A step's contact-free prediction and the scratch of its force solve:
+/// what every evaluation of the contact forces within the step needs.
+struct Trial<'a> {
+    u_star: &'a [f64],
+    v_star: &'a [f64],
+    u_try: &'a mut [f64],
+    v_try: &'a mut [f64],
+    gf: &'a mut [f64],
+}
+
 /// One evaluation of the contact forces for the iterate `f`: the contact
 /// DOFs `u* + G f`, `v* + (2/dt) G f`, and the supports' forces there into
 /// `f_out`. Returns the squared norms `|f_out - f|^2` and `|f_out|^2` over
 /// the active DOFs.
-#[allow(clippy::too_many_arguments)]
 #[inline]
 fn evaluate_at(
     p: &PseudoForce<'_>,
-    u_star: &[f64],
-    v_star: &[f64],
-    u_try: &mut [f64],
-    v_try: &mut [f64],
+    t: &mut Trial<'_>,
     f: &[f64],
     f_out: &mut [f64],
-    gf: &mut [f64],
     supports: &mut [SupportContact],
 ) -> (f64, f64) {
+    let Trial {
+        u_star,
+        v_star,
+        u_try,
+        v_try,
+        gf,
+    } = t;
     let two_dt = p.two_dt;
     flex_times(p.cols, p.ranges, p.active, f, gf);
     for (&a, &g) in p.active.iter().zip(gf.iter()) {
@@ -964,16 +976,11 @@ fn evaluate_at(
 /// -1, e.g. friction and normal force feeding each other in a wedge). On
 /// return `f` holds the last evaluated force and `f_eval` the iterate it
 /// was evaluated at. Returns the iterations and whether it converged.
-#[allow(clippy::too_many_arguments)]
 fn aitken(
     p: &PseudoForce<'_>,
-    u_star: &[f64],
-    v_star: &[f64],
-    u_try: &mut [f64],
-    v_try: &mut [f64],
+    t: &mut Trial<'_>,
     f: &mut [f64],
     f_eval: &mut [f64],
-    gf: &mut [f64],
     supports: &mut [SupportContact],
 ) -> (u32, bool) {
     let nc = f.len();
@@ -984,7 +991,7 @@ fn aitken(
     let mut converged = false;
     while it < AITKEN_MAX {
         it += 1;
-        let (dn, fn2) = evaluate_at(p, u_star, v_star, u_try, v_try, f, f_eval, gf, supports);
+        let (dn, fn2) = evaluate_at(p, t, f, f_eval, supports);
         if dn <= p.tol * p.tol * fn2 {
             converged = true;
             break;
@@ -1031,16 +1038,11 @@ fn aitken(
 /// `F(f_k)` and the supports' outputs are those of that evaluation.
 /// Returns the Newton iterations and whether `|R| <= eps_F |F|` was
 /// reached.
-#[allow(clippy::too_many_arguments)]
 fn newton(
     p: &PseudoForce<'_>,
-    u_star: &[f64],
-    v_star: &[f64],
-    u_try: &mut [f64],
-    v_try: &mut [f64],
+    t: &mut Trial<'_>,
     f: &mut [f64],
     f_eval: &mut [f64],
-    gf: &mut [f64],
     supports: &mut [SupportContact],
 ) -> (u32, bool) {
     let na = p.active.len();
@@ -1048,7 +1050,7 @@ fn newton(
     let mut phi = vec![0.0; nc];
     let mut f_try = vec![0.0; nc];
     let mut jac = nalgebra::DMatrix::<f64>::zeros(na, na);
-    let (mut dn, mut fn2) = evaluate_at(p, u_star, v_star, u_try, v_try, f, &mut phi, gf, supports);
+    let (mut dn, mut fn2) = evaluate_at(p, t, f, &mut phi, supports);
     let mut converged = dn <= p.tol * p.tol * fn2;
     let mut it = 0;
     while !converged && it < NEWTON_MAX {
@@ -1068,7 +1070,7 @@ fn newton(
             f_try.copy_from_slice(f);
             f_try[b] += h;
             restore(supports);
-            evaluate_at(p, u_star, v_star, u_try, v_try, &f_try, f_eval, gf, supports);
+            evaluate_at(p, t, &f_try, f_eval, supports);
             for (i, &a) in p.active.iter().enumerate() {
                 let d = (f_eval[a] - phi[a]) / h;
                 jac[(i, j)] = if i == j { 1.0 - d } else { -d };
@@ -1089,7 +1091,7 @@ fn newton(
                 f_try[a] += alpha * step[i];
             }
             restore(supports);
-            let (d, n2) = evaluate_at(p, u_star, v_star, u_try, v_try, &f_try, f_eval, gf, supports);
+            let (d, n2) = evaluate_at(p, t, &f_try, f_eval, supports);
             if d.sqrt() <= (1.0 - 1e-4 * alpha) * r0 || d <= p.tol * p.tol * n2 {
                 f.copy_from_slice(&f_try);
                 phi.copy_from_slice(f_eval);
@@ -1104,7 +1106,7 @@ fn newton(
             // no descent: keep the iterate, evaluated once more so that the
             // supports' memory is that of `f`
             restore(supports);
-            let (d, n2) = evaluate_at(p, u_star, v_star, u_try, v_try, f, &mut phi, gf, supports);
+            let (d, n2) = evaluate_at(p, t, f, &mut phi, supports);
             dn = d;
             fn2 = n2;
             converged = dn <= p.tol * p.tol * fn2;
@@ -1159,9 +1161,16 @@ fn pseudo_force(
     let mut newton_iters = 0u32;
     let mut converged;
     let mut history = [f64::INFINITY; 4];
+    let mut t = Trial {
+        u_star,
+        v_star,
+        u_try,
+        v_try,
+        gf,
+    };
     loop {
         iters += 1;
-        let (dn, fnrm) = evaluate_at(&p, u_star, v_star, u_try, v_try, f_old, f_new, gf, supports);
+        let (dn, fnrm) = evaluate_at(&p, &mut t, f_old, f_new, supports);
         converged = dn <= p.tol * p.tol * fnrm;
         std::mem::swap(&mut f_old, &mut f_new);
         if converged {
@@ -1172,11 +1181,11 @@ fn pseudo_force(
         // contraction worse than 0.9 per iteration over three iterations
         let stalled = iters >= STALL_AFTER && history[3] > 0.729 * 0.729 * history[0];
         if stalled || iters >= p.max_iter {
-            let (n, ok) = aitken(&p, u_star, v_star, u_try, v_try, f_old, f_new, gf, supports);
+            let (n, ok) = aitken(&p, &mut t, f_old, f_new, supports);
             newton_iters = n;
             converged = ok;
             if !ok {
-                let (n, ok) = newton(&p, u_star, v_star, u_try, v_try, f_old, f_new, gf, supports);
+                let (n, ok) = newton(&p, &mut t, f_old, f_new, supports);
                 newton_iters += n.max(1);
                 converged = ok;
             }

@@ -923,6 +923,9 @@ struct PseudoForce<'a> {
     /// Converge on the motion `G f` instead of the force `f`
     /// ([`Integrator::indeterminate_forces`]).
     motion_test: bool,
+    /// Contraction factor of the fixed-point iteration last measured (in
+    /// an earlier step; 1 before any), the floor of this step's estimate.
+    contraction: f64,
 }
 
 /// How a step's force solve went.
@@ -938,6 +941,38 @@ struct Solve {
     worst_support: usize,
     /// Contact work over the step (J).
     work: f64,
+    /// The contraction factor this step measured (its last two
+    /// fixed-point iterations; NaN with fewer than two).
+    contraction: f64,
+}
+
+/// Largest contraction factor of the fixed-point iteration for which its
+/// a-posteriori error estimate is used (see [`fixed_point_converged`]).
+const ESTIMATE_MAX_CONTRACTION: f64 = 0.2;
+
+/// Whether the fixed-point iterate `F(f_k)` meets the force tolerance:
+/// `dn = |F(f_k) - f_k|^2`, `fnrm = |F(f_k)|^2`, `d_prev` the `dn` of the
+/// iteration before (infinite at the first), `floor` the contraction of an
+/// earlier step. Either the change itself is within `eps_F` (Sect. 2.3), or
+/// the error bound of a contraction with factor `rho`,
+/// `|F(f_k) - f*| <= rho / (1 - rho) |F(f_k) - f_k|`, is: `rho` the larger
+/// of the measured ratio `|F(f_k) - f_k| / |f_k - f_k-1|` and the earlier
+/// step's, used only while below [`ESTIMATE_MAX_CONTRACTION`]. Same
+/// accuracy, one evaluation fewer whenever the iteration contracts fast
+/// (a stiff contact at the accuracy rule's step contracts by about 0.02 per
+/// iteration).
+#[inline]
+fn fixed_point_converged(dn: f64, fnrm: f64, d_prev: f64, floor: f64, tol: f64) -> bool {
+    let bound = tol * tol * fnrm;
+    if dn <= bound {
+        return true;
+    }
+    if !(d_prev.is_finite() && d_prev > 0.0) {
+        // the first iteration: no contraction measured in this step
+        return false;
+    }
+    let rho = (dn / d_prev).sqrt().max(floor);
+    rho < ESTIMATE_MAX_CONTRACTION && dn * (rho / (1.0 - rho)).powi(2) <= bound
 }
 
 /// Fixed-point iterations after which a slowly contracting iteration
@@ -1208,6 +1243,7 @@ fn pseudo_force(
     let mut newton_iters = 0u32;
     let mut converged;
     let mut history = [f64::INFINITY; 4];
+    let mut contraction = f64::NAN;
     let mut t = Trial {
         u_star,
         v_star,
@@ -1220,7 +1256,11 @@ fn pseudo_force(
     loop {
         iters += 1;
         let (dn, fnrm) = evaluate_at(&p, &mut t, f_old, f_new, supports);
-        converged = dn <= p.tol * p.tol * fnrm;
+        let d_prev = history[3];
+        if d_prev.is_finite() && d_prev > 0.0 {
+            contraction = (dn / d_prev).sqrt();
+        }
+        converged = fixed_point_converged(dn, fnrm, d_prev, p.contraction, p.tol);
         std::mem::swap(&mut f_old, &mut f_new);
         if converged {
             break;
@@ -1281,6 +1321,7 @@ fn pseudo_force(
         converged,
         worst_support,
         work,
+        contraction,
     }
 }
 
@@ -1310,6 +1351,8 @@ pub struct Integrator {
     g_res: Vec<f64>,
     tol: f64,
     max_iter: u32,
+    /// Last measured contraction factor of the fixed-point iteration.
+    contraction: f64,
     /// Iteration counters.
     pub stats: IterationStats,
     /// Energy accumulators (reset by the driver at the end of the transient).
@@ -1420,6 +1463,7 @@ impl Integrator {
             g_res: vec![0.0; na],
             tol,
             max_iter: max_iter.max(1),
+            contraction: 1.0,
             stats: IterationStats::default(),
             energy: EnergyTerms::default(),
             track_energy: true,
@@ -1576,6 +1620,7 @@ impl Integrator {
                     tol: self.tol,
                     max_iter: self.max_iter,
                     motion_test: self.motion_test,
+                    contraction: self.contraction,
                 },
                 &self.u_star,
                 &mut self.v_star,
@@ -1592,6 +1637,9 @@ impl Integrator {
                 supports,
             );
             iters = out.iters;
+            if out.contraction.is_finite() {
+                self.contraction = out.contraction;
+            }
             if out.newton > 0 {
                 self.stats.newton_steps += 1;
                 self.stats.newton_iterations += out.newton as u64;
@@ -1777,6 +1825,64 @@ impl LinearModal {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The scalar contraction `f <- c + a f` (fixed point `c / (1 - a)`), as
+    /// the pseudo-force loop runs it: the iterate accepted by
+    /// [`fixed_point_converged`] is within `eps_F` of the fixed point, never
+    /// later than the plain test `|F(f) - f| <= eps_F |F(f)|` would accept
+    /// one, and for the fast contraction of a stiff contact one iteration
+    /// before it; for a slow one (or a slow earlier step) the estimate is
+    /// not used.
+    #[test]
+    fn the_contraction_estimate_accepts_early_and_within_the_tolerance() {
+        let tol = 1e-6;
+        // (contraction factor, earlier step's factor): negative factors
+        // oscillate, as friction and normal force can in a wedge
+        for (a, floor) in [
+            (0.02, 1.0),
+            (-0.03, 0.0),
+            (0.1, 0.05),
+            (0.15, 0.0),
+            (0.5, 0.0),
+            (0.02, 0.3),
+        ] {
+            let (c, fstar) = (2.0e-2, 2.0e-2 / (1.0 - a));
+            let run = |estimate: bool| {
+                let (mut f, mut d_prev) = (0.0f64, f64::INFINITY);
+                for k in 1..100 {
+                    let g = c + a * f;
+                    let dn = (g - f) * (g - f);
+                    let ok = if estimate {
+                        fixed_point_converged(dn, g * g, d_prev, floor, tol)
+                    } else {
+                        dn <= tol * tol * g * g
+                    };
+                    if ok {
+                        return (k, g);
+                    }
+                    d_prev = dn;
+                    f = g;
+                }
+                panic!("no convergence");
+            };
+            let (k_est, f_est) = run(true);
+            let (k_plain, f_plain) = run(false);
+            let err = |f: f64| ((f - fstar) / fstar).abs();
+            assert!(err(f_est) <= tol, "a = {a}: error {:e}", err(f_est));
+            assert!(err(f_plain) <= tol, "a = {a}: error {:e}", err(f_plain));
+            // the bound holds with rho = |a| and is used below 0.2
+            let fast = a.abs().max(floor) < ESTIMATE_MAX_CONTRACTION;
+            if fast {
+                assert!(k_est <= k_plain, "a = {a}: {k_est} vs {k_plain} iterations");
+                if a.abs() <= 0.03 {
+                    // the stiff contacts' factor: one evaluation fewer
+                    assert_eq!(k_est + 1, k_plain, "a = {a}: {k_est} vs {k_plain} iterations");
+                }
+            } else {
+                assert_eq!(k_est, k_plain, "a = {a}: the estimate must not be used");
+            }
+        }
+    }
 
     #[test]
     fn bands_follow_the_nonzero_rows() {

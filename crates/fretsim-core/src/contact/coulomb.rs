@@ -491,9 +491,14 @@ fn small_solve(dim: usize, jac: &[f64], res: &[f64], y: &mut [f64]) -> Option<()
             y[1] = (jac[0] * res[1] - jac[2] * res[0]) / det;
             Some(())
         }
-        3..=4 => fixed!(4),
-        5..=6 => fixed!(6),
-        7..=12 => fixed!(12),
+        // each size of the usual sets its own (padding a 5 x 5 system to
+        // 6 x 6 costs a third more)
+        3 => fixed!(3),
+        4 => fixed!(4),
+        5 => fixed!(5),
+        6 => fixed!(6),
+        7..=8 => fixed!(8),
+        9..=12 => fixed!(12),
         _ => {
             let m = nalgebra::DMatrix::from_row_slice(dim, dim, &jac[..dim * dim]);
             let sol = m.lu().solve(&nalgebra::DVector::from_column_slice(&res[..dim]))?;

@@ -179,15 +179,18 @@ pub struct SupportContact {
     candidates: Vec<Candidate>,
     scratch: Vec<f64>,
     /// Contact DOFs that some retained mode moves (support-local), and the
-    /// step flexibility on them (row major).
+    /// step flexibility on them (row major, padded with zeros to
+    /// `act_pad x act_pad`, one of [`PADDED_DOFS`]).
     act: Vec<usize>,
+    act_pad: usize,
     flex_act: Vec<f64>,
     /// `flex_act` is singular: the retained modes cannot tell this
     /// support's moving DOFs apart (e.g. one mode per plane and a bending
     /// slope). The Coulomb programme's `A` is then singular too and its
     /// sticking forces are not unique; a Tikhonov term makes them so.
     singular_flex: bool,
-    /// Sliding-velocity rows of the Coulomb problem's contacts on `act`.
+    /// Sliding-velocity rows of the Coulomb problem's contacts on `act`
+    /// (each padded with zeros to `act_pad`).
     rows_act: Vec<f64>,
     /// Coulomb problem of the force-balance contacts: A, b, r, x.
     qp_a: Vec<f64>,
@@ -292,11 +295,12 @@ impl SupportContact {
             rows: vec![[[0.0; MAX_SUPPORT_DOFS]; 2]; n_slots],
             committed_rows: vec![[[0.0; MAX_SUPPORT_DOFS]; 2]; n_slots],
             candidates: Vec::with_capacity(n_slots),
-            scratch: vec![0.0; 4 * nd],
+            scratch: vec![0.0; 2 * MAX_SUPPORT_DOFS],
             act: (0..nd).collect(),
-            flex_act: vec![0.0; nd * nd],
+            act_pad: padded_dofs(nd),
+            flex_act: vec![0.0; padded_dofs(nd).pow(2)],
             singular_flex: false,
-            rows_act: vec![0.0; 2 * n_slots * nd],
+            rows_act: vec![0.0; 2 * n_slots * padded_dofs(nd)],
             qp_a: vec![0.0; 4 * n_slots * n_slots],
             qp_b: vec![0.0; 2 * n_slots],
             qp_r: vec![0.0; n_slots],
@@ -332,15 +336,17 @@ impl SupportContact {
         // the DOFs some retained mode moves, and G on them
         let nd = self.n_dofs();
         self.act = (0..nd).filter(|&i| flex[i * nd + i] != 0.0).collect();
-        let na = self.act.len();
-        self.flex_act = vec![0.0; na * na];
+        let np = padded_dofs(self.act.len());
+        self.act_pad = np;
+        self.flex_act = vec![0.0; np * np];
         for (i, &a) in self.act.iter().enumerate() {
             for (j, &b) in self.act.iter().enumerate() {
-                self.flex_act[i * na + j] = flex[a * nd + b];
+                self.flex_act[i * np + j] = flex[a * nd + b];
             }
         }
         self.singular_flex = singular;
-        self.rows_act = vec![0.0; 2 * self.slots.len() * na];
+        self.rows_act = vec![0.0; 2 * self.slots.len() * np];
+        self.scratch.iter_mut().for_each(|x| *x = 0.0);
     }
 
     /// Outputs of the last evaluation, one per slot.
@@ -495,46 +501,41 @@ impl SupportContact {
         let nd = self.n_dofs();
         let m = self.candidates.len();
         let nn = 2 * m;
-        // everything on the DOFs some mode moves (G is zero elsewhere)
-        let na = self.act.len();
+        // everything on the DOFs some mode moves (G is zero elsewhere),
+        // padded with zeros to `np` (which leaves every sum as it is)
+        let np = self.act_pad;
         // velocity the contact DOFs would have with the forces known so far
         // (normal forces, explicit friction): v + (2/dt) G (f - f_prev)
-        let (vel, rest) = self.scratch.split_at_mut(nd);
-        let (df, rest) = rest.split_at_mut(nd);
-        let gp = &mut rest[..nd];
-        for (d, &i) in df.iter_mut().zip(&self.act) {
+        let (df, v_act) = self.scratch.split_at_mut(MAX_SUPPORT_DOFS);
+        for ((d, va), &i) in df.iter_mut().zip(v_act.iter_mut()).zip(&self.act) {
             *d = f[i] - f_prev[i];
-        }
-        // G df by columns (G is symmetric): independent lanes, no long
-        // dependency chain of a row dot product
-        sym_times(&self.flex_act, &df[..na], &mut vel[..na]);
-        for (k, &i) in self.act.iter().enumerate() {
-            vel[k] = v[i] + two_over_dt * vel[k];
+            *va = v[i];
         }
         for (c, kc) in self.candidates.iter().enumerate() {
             for r in 0..2 {
                 let src = &self.rows[kc.slot][r];
-                let dst = &mut self.rows_act[(2 * c + r) * na..(2 * c + r + 1) * na];
+                let dst = &mut self.rows_act[(2 * c + r) * np..(2 * c + r + 1) * np];
                 for (d, &i) in dst.iter_mut().zip(&self.act) {
                     *d = src[i];
                 }
             }
         }
-        let a = &mut self.qp_a[..nn * nn];
-        for jb in 0..nn {
-            let rb = &self.rows_act[jb * na..(jb + 1) * na];
-            sym_times(&self.flex_act, rb, &mut gp[..na]);
-            // A is symmetric: the upper triangle, mirrored
-            for ia in 0..=jb {
-                let x = two_over_dt * dot(&self.rows_act[ia * na..(ia + 1) * na], &gp[..na]);
-                a[ia * nn + jb] = x;
-                a[jb * nn + ia] = x;
-            }
+        let terms = CoulombTerms {
+            g: &self.flex_act,
+            rows: &self.rows_act[..nn * np],
+            df,
+            v: v_act,
+            two_over_dt,
+        };
+        let (a, b) = (&mut self.qp_a[..nn * nn], &mut self.qp_b[..nn]);
+        match np {
+            4 => terms.form::<4>(a, b),
+            8 => terms.form::<8>(a, b),
+            12 => terms.form::<12>(a, b),
+            16 => terms.form::<16>(a, b),
+            _ => terms.form::<MAX_SUPPORT_DOFS>(a, b),
         }
         for (c, k) in self.candidates.iter().enumerate() {
-            for r in 0..2 {
-                self.qp_b[2 * c + r] = dot(&self.rows_act[(2 * c + r) * na..(2 * c + r + 1) * na], &vel[..na]);
-            }
             self.qp_r[c] = k.capacity_n;
             // warm start: the force of the previous iteration, a sliding
             // one at the new capacity (so that the solver's first guess of
@@ -793,27 +794,79 @@ impl SupportContact {
     }
 }
 
-#[inline]
-fn norm2(x: [f64; 2]) -> f64 {
-    (x[0] * x[0] + x[1] * x[1]).sqrt()
+/// Padded DOF counts of the Coulomb programme's dense kernels: a support's
+/// moving DOFs, padded with zeros to the next of these, run in
+/// fixed-length loops on registers (the compiler vectorises them).
+const PADDED_DOFS: [usize; 5] = [4, 8, 12, 16, MAX_SUPPORT_DOFS];
+
+/// The smallest of [`PADDED_DOFS`] that holds `n` DOFs.
+fn padded_dofs(n: usize) -> usize {
+    PADDED_DOFS.into_iter().find(|&p| p >= n).unwrap_or(MAX_SUPPORT_DOFS)
 }
 
-/// `out = G x` for a symmetric `G` (row major, `n x n`, n = x.len()), as a
-/// sum of scaled columns skipping the zero entries of `x`.
-#[inline]
-fn sym_times(g: &[f64], x: &[f64], out: &mut [f64]) {
-    let n = x.len();
-    out.iter_mut().for_each(|o| *o = 0.0);
-    for (j, &c) in x.iter().enumerate() {
-        if c != 0.0 {
-            for (o, &gj) in out.iter_mut().zip(&g[j * n..(j + 1) * n]) {
-                *o += gj * c;
+/// The data of a support's Coulomb programme ([`coulomb`]) on its moving
+/// DOFs, padded with zeros to `N` (one of [`PADDED_DOFS`]): the step
+/// flexibility `g` (`N x N`), the contacts' sliding-velocity rows `P`
+/// (`nn x N`), the force change `df` of this evaluation and the
+/// velocities `v`.
+struct CoulombTerms<'a> {
+    g: &'a [f64],
+    rows: &'a [f64],
+    df: &'a [f64],
+    v: &'a [f64],
+    two_over_dt: f64,
+}
+
+impl CoulombTerms<'_> {
+    /// `A = (2/dt) P G P^T` into `a` (`nn x nn`) and `b = P vel` into `b`,
+    /// with `vel = v + (2/dt) G df` the velocity the DOFs would have with
+    /// the forces known so far. (The zero padding adds exact zeros to
+    /// every sum: the numbers are those of the unpadded products.)
+    #[inline(always)]
+    fn form<const N: usize>(&self, a: &mut [f64], b: &mut [f64]) {
+        let nn = b.len();
+        let g = self.g[..N * N].as_chunks::<N>().0;
+        let rows = self.rows[..nn * N].as_chunks::<N>().0;
+        // G df by columns (G is symmetric): independent lanes, no long
+        // dependency chain of a row dot product
+        let mut v: [f64; N] = sym_times(g, &self.df[..N]);
+        for (x, &vk) in v.iter_mut().zip(&self.v[..N]) {
+            *x = vk + self.two_over_dt * *x;
+        }
+        for (jb, rb) in rows.iter().enumerate() {
+            let gr: [f64; N] = sym_times(g, rb);
+            // A is symmetric: the upper triangle, mirrored
+            for ia in 0..=jb {
+                let x = self.two_over_dt * dot(&rows[ia], &gr);
+                a[ia * nn + jb] = x;
+                a[jb * nn + ia] = x;
             }
+            b[jb] = dot(rb, &v);
         }
     }
 }
 
 #[inline]
+fn norm2(x: [f64; 2]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1]).sqrt()
+}
+
+/// `G x` for a symmetric `G` (`N` rows), as a sum of scaled columns
+/// skipping the zero entries of `x`.
+#[inline(always)]
+fn sym_times<const N: usize>(g: &[[f64; N]], x: &[f64]) -> [f64; N] {
+    let mut out = [0.0; N];
+    for (gj, &c) in g.iter().zip(x) {
+        if c != 0.0 {
+            for (o, &gji) in out.iter_mut().zip(gj) {
+                *o += gji * c;
+            }
+        }
+    }
+    out
+}
+
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -390,3 +390,52 @@ fn a_mass_bouncing_on_a_stop_keeps_its_energy() {
     );
     assert!(worst < 1e-6 * e0, "energy error {worst:e} J of {e0:e} J");
 }
+
+#[test]
+fn a_tube_inside_the_clearance_at_its_nodes_still_touches_between_them() {
+    // every node of the support on the axis, only the PCN's slope non-zero
+    // (theta about the PCN): between the nodes the axis bulges out by
+    // le theta H2(xi) on the tip side, H2 = xi - 2 xi^2 + xi^3, and passes
+    // the clearance of a bar at 0 deg inside the support's half width. A
+    // free-flight shortcut judging by the nodes alone would miss it. Its
+    // normal load is K_g times the penetration integrated over the part of
+    // the support where it is positive (the consistent nodal loads sum to
+    // it, H1 + H3 = 1).
+    let mut s = contact(bars(&[0.0]), width(), Friction::None);
+    let le = canonical::hwd05_cantilever().length_m() / 30.0;
+    let nd = s.n_dofs();
+    let xi_edge = 0.5 * W / le;
+    let h2 = |xi: f64| xi - 2.0 * xi * xi + xi * xi * xi;
+    // the bulge at the support's edge is 2 C
+    let theta = 2.0 * C / (le * h2(xi_edge));
+    let mut u = vec![0.0; nd];
+    u[DOF_PER_NODE + Dof::Sy as usize] = theta;
+    let f = forces(&mut s, &u, &vec![0.0; nd]);
+    let fy: f64 = (0..3).map(|k| f[k * DOF_PER_NODE + Dof::Uy as usize]).sum();
+    // Simpson's rule over the tip-side half of the support
+    let n = 20_000;
+    let h = xi_edge / n as f64;
+    let pen = |xi: f64| (le * theta * h2(xi) - C).max(0.0);
+    let integral: f64 = (0..=n)
+        .map(|i| {
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            w * pen(i as f64 * h)
+        })
+        .sum::<f64>()
+        * h
+        / 3.0
+        * le;
+    let want = -KG * integral;
+    assert!(want < 0.0, "the set-up penetrates: {want:e}");
+    assert!(
+        (fy - want).abs() <= 1e-6 * want.abs(),
+        "normal load {fy:e} N vs K_g int pen dx = {want:e} N"
+    );
+    assert!(s.outputs()[0].normal_n > 0.0);
+}

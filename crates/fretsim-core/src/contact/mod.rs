@@ -159,6 +159,8 @@ pub struct SupportContact {
     geometry: SupportGeometry,
     /// Outward normal `(n_y, n_z)` and clearance of each bar.
     bar_frames: Vec<([f64; 2], f64)>,
+    /// Smallest clearance of the support's surfaces (m).
+    min_clearance_m: f64,
     model: ContactModel,
     stiffness: f64,
     alpha: f64,
@@ -282,6 +284,10 @@ impl SupportContact {
                     .collect(),
                 SupportGeometry::DrilledHole { .. } => Vec::new(),
             },
+            min_clearance_m: match &support.geometry {
+                SupportGeometry::Bars(bars) => bars.iter().map(|b| b.clearance_m).fold(f64::INFINITY, f64::min),
+                SupportGeometry::DrilledHole { clearance_m } => *clearance_m,
+            },
             model: support.model,
             stiffness: support.contact_stiffness_n_per_m,
             alpha: support.damping_alpha_s_per_m,
@@ -399,6 +405,9 @@ impl SupportContact {
             o.energy_j = 0.0;
         }
         self.candidates.clear();
+        if self.surely_free(u) {
+            return;
+        }
         let n_surf = n_surfaces(&self.geometry);
         // HWD05 edge condition (i) is a support-level one: edge contact is
         // possible only while the PCN is within the clearance of every
@@ -492,6 +501,43 @@ impl SupportContact {
         }
         if !self.candidates.is_empty() {
             self.solve_coulomb(v, f_prev, two_over_dt, f);
+        }
+    }
+
+    /// No surface can touch the tube at the displacements `u`: the lateral
+    /// displacement of the tube's axis is within the smallest clearance all
+    /// over the support. At the PCN for the point model; for the finite
+    /// width, over each side's element, whose lateral displacement is a
+    /// cubic Bezier curve in the `(y, z)` plane lying in the convex hull of
+    /// its control points `w0`, `w0 + le/3 s0`, `w1 - le/3 s1`, `w1`
+    /// (`w` the nodes' lateral displacements, `s` their slopes), so that
+    /// `n . w(xi) <= max |P_k|` for any unit normal `n`: the bound of
+    /// [`SupportContact::width_normal`], for every surface at once. (A NaN
+    /// never passes, so that it reaches the checks.)
+    fn surely_free(&self, u: &[f64]) -> bool {
+        let c = self.min_clearance_m;
+        if c.is_nan() || c < 0.0 {
+            return false;
+        }
+        // (a relative margin far above the round-off of the normals' unit
+        // length, so that n . w <= c holds as computed too)
+        let r2 = c * c * (1.0 - 1e-12);
+        let within = |y: f64, z: f64| y * y + z * z <= r2;
+        let (uy, uz, sy, sz) = (Dof::Uy as usize, Dof::Uz as usize, Dof::Sy as usize, Dof::Sz as usize);
+        match self.model {
+            ContactModel::Point => {
+                let o = self.pcn_offset();
+                within(u[o + uy], u[o + uz])
+            }
+            ContactModel::FiniteWidth { .. } => self.sides.iter().all(|side| {
+                let a = &u[side.node0 * DOF_PER_NODE..];
+                let b = &a[DOF_PER_NODE..];
+                let third = side.le / 3.0;
+                within(a[uy], a[uz])
+                    && within(b[uy], b[uz])
+                    && within(a[uy] + third * a[sy], a[uz] + third * a[sz])
+                    && within(b[uy] - third * b[sy], b[uz] - third * b[sz])
+            }),
         }
     }
 

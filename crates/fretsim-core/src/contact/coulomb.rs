@@ -49,6 +49,9 @@ const RELAXATION: f64 = 1.3;
 /// Contacts of one Coulomb problem whose scratch lives on the stack (more
 /// are solved by the sweeps alone).
 const STACK_CONTACTS: usize = 8;
+/// Contacts up to which [`fixed_sets`] runs (a lattice has four bars; its
+/// stack scratch, zeroed at every call, grows with the square).
+const FIXED_SET_CONTACTS: usize = 4;
 /// Relative residual at which the active-set Newton iteration stops.
 const NEWTON_TOLERANCE: f64 = 1e-11;
 /// Sweeps between two active-set Newton attempts.
@@ -175,7 +178,7 @@ pub fn disc_block_from(h: [f64; 3], g: [f64; 2], r: f64, mu_guess: &mut f64) -> 
 /// singular, the sweeps solve it from there.
 pub fn solve(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> usize {
     clip_to_discs(r, x);
-    if all_sliding(a, b, r, x) || sliding_angles(a, b, r, x) {
+    if all_sliding(a, b, r, x) || fixed_sets(a, b, r, x) {
         return 0;
     }
     let m = r.len();
@@ -338,6 +341,118 @@ fn sliding_angles(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
         }
     }
     false
+}
+
+/// The solution with the warm start's sets, sticking (force inside its
+/// disc) and sliding (force on its circle), when they are right: the
+/// sticking forces `x_s` make their contacts' velocities vanish,
+/// `A_ss x_s = -(b_s + A_sl y)`, which leaves the sliding forces `y` the
+/// all-sliding problem of the Schur complement, `v_l = b~ + A~ y` with
+/// `A~ = A_ll - A_ls A_ss^-1 A_sl` and `b~ = b_l - A_ls A_ss^-1 b_s`
+/// (positive semi-definite again), solved by [`sliding_angles`]. It is the
+/// solution when every recovered sticking force is inside its disc, the
+/// sticking test of the caller, and every sliding velocity opposes its
+/// force (checked by [`sliding_angles`]): the KKT conditions of the convex
+/// programme, so the global minimum. False, with `x` untouched, when a
+/// capacity is zero, `A_ss` is singular, or the sets are wrong (the general
+/// solver takes over). Mixed sets are the usual state of a tube pressed
+/// into the V of a lattice, sliding on one bar while it sticks on the
+/// other; this costs a fifth of the active-set Newton solve there.
+fn fixed_sets(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
+    let m = r.len();
+    let n = 2 * m;
+    if m == 0 {
+        return false;
+    }
+    if m > FIXED_SET_CONTACTS {
+        // (the all-sliding warm start alone)
+        return sliding_angles(a, b, r, x);
+    }
+    let in_disc = |fx: f64, fy: f64, cap: f64| (fx * fx + fy * fy).sqrt() < cap * (1.0 - 1e-9);
+    // the DOFs (two per contact) of the sticking and sliding contacts
+    const N: usize = 2 * FIXED_SET_CONTACTS;
+    let (mut ks, mut kl) = ([0usize; N], [0usize; N]);
+    let (mut ns, mut nl) = (0, 0);
+    let (mut rs, mut rl) = ([0.0f64; FIXED_SET_CONTACTS], [0.0f64; FIXED_SET_CONTACTS]);
+    for i in 0..m {
+        if r[i].is_nan() || r[i] <= 0.0 {
+            return false;
+        }
+        if in_disc(x[2 * i], x[2 * i + 1], r[i]) {
+            ks[ns..ns + 2].copy_from_slice(&[2 * i, 2 * i + 1]);
+            rs[ns / 2] = r[i];
+            ns += 2;
+        } else {
+            kl[nl..nl + 2].copy_from_slice(&[2 * i, 2 * i + 1]);
+            rl[nl / 2] = r[i];
+            nl += 2;
+        }
+    }
+    if ns == 0 {
+        return sliding_angles(a, b, r, x);
+    }
+    let (ks, kl) = (&ks[..ns], &kl[..nl]);
+    let at = |i: usize, j: usize| a[i * n + j];
+    // Z = A_ss^-1 [b_s, A_sl], column by column
+    let mut ass = [0.0f64; N * N];
+    for (p, &i) in ks.iter().enumerate() {
+        for (q, &j) in ks.iter().enumerate() {
+            ass[p * ns + q] = at(i, j);
+        }
+    }
+    let mut z = [[0.0f64; N]; N + 1];
+    let mut rhs = [0.0f64; N];
+    for c in 0..=nl {
+        for (p, &i) in ks.iter().enumerate() {
+            rhs[p] = if c == 0 { b[i] } else { at(i, kl[c - 1]) };
+        }
+        if small_solve(ns, &ass[..ns * ns], &rhs[..ns], &mut z[c]).is_none()
+            || !z[c][..ns].iter().all(|v| v.is_finite())
+        {
+            return false;
+        }
+    }
+    let mut y = [0.0f64; N];
+    if nl > 0 {
+        let mut ar = [0.0f64; N * N];
+        let mut br = [0.0f64; N];
+        for (p, &i) in kl.iter().enumerate() {
+            let ls = |col: &[f64; N]| ks.iter().enumerate().map(|(q, &k)| at(i, k) * col[q]).sum::<f64>();
+            br[p] = b[i] - ls(&z[0]);
+            for (q, &j) in kl.iter().enumerate() {
+                ar[p * nl + q] = at(i, j) - ls(&z[q + 1]);
+            }
+        }
+        // symmetric up to round-off: make it exactly so
+        for p in 0..nl {
+            for q in 0..p {
+                let v = 0.5 * (ar[p * nl + q] + ar[q * nl + p]);
+                ar[p * nl + q] = v;
+                ar[q * nl + p] = v;
+            }
+        }
+        for (p, &i) in kl.iter().enumerate() {
+            y[p] = x[i];
+        }
+        if !sliding_angles(&ar[..nl * nl], &br[..nl], &rl[..nl / 2], &mut y[..nl]) {
+            return false;
+        }
+    }
+    // the sticking forces, each inside its disc
+    let mut xs = [0.0f64; N];
+    for p in 0..ns {
+        xs[p] = -(z[0][p] + (0..nl).map(|q| z[q + 1][p] * y[q]).sum::<f64>());
+    }
+    if !(0..ns / 2).all(|c| in_disc(xs[2 * c], xs[2 * c + 1], rs[c])) {
+        return false;
+    }
+    for (p, &i) in ks.iter().enumerate() {
+        x[i] = xs[p];
+    }
+    for (p, &i) in kl.iter().enumerate() {
+        x[i] = y[p];
+    }
+    true
 }
 
 fn clip_to_discs(r: &[f64], x: &mut [f64]) {
@@ -762,6 +877,100 @@ mod tests {
             }
         }
         assert!(accepted > 100, "only {accepted} of 400 accepted");
+    }
+
+    #[test]
+    fn the_fixed_set_solve_of_mixed_contacts_is_the_general_solution() {
+        // random couplings of 2-4 contacts as above, free velocities such
+        // that some contacts stick and others slide. Warm-started near the
+        // general solution with its sets (sticking forces halved, sliding
+        // ones turned along their circles), the fixed-set solve accepts
+        // and gives the general solver's velocities; warm-started with
+        // every set flipped it refuses, or (when the flipped sets happen to
+        // be right too) still gives them.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut mixed, mut accepted) = (0, 0);
+        for case in 0..400 {
+            let m = 2 + case % 3;
+            let n = 2 * m;
+            let rows: Vec<f64> = (0..n * (n + 1)).map(|_| rnd()).collect();
+            let mut a = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    a[i * n + j] = 2e-3
+                        * (0..n + 1)
+                            .map(|k| rows[i * (n + 1) + k] * rows[j * (n + 1) + k])
+                            .sum::<f64>();
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|_| 3e-4 * rnd()).collect();
+            let r: Vec<f64> = (0..m).map(|_| 0.05 + 0.1 * (rnd() + 0.5)).collect();
+            let mut xg = vec![0.0; n];
+            assert!(active_set_newton(&a, &b, &r, &mut xg) || sweeps(&a, &b, &r, &mut xg, MAX_SWEEPS).1);
+            let norm = |x: &[f64], i: usize| (x[2 * i] * x[2 * i] + x[2 * i + 1] * x[2 * i + 1]).sqrt();
+            let sticks: Vec<bool> = (0..m).map(|i| norm(&xg, i) < r[i] * (1.0 - 1e-6)).collect();
+            if sticks.iter().all(|&s| s) || sticks.iter().all(|&s| !s) {
+                continue;
+            }
+            mixed += 1;
+            let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
+            let agrees = |x: &[f64]| {
+                for i in 0..m {
+                    let (p, q) = (2 * i, 2 * i + 1);
+                    for k in [p, q] {
+                        assert!((vel(x, k) - vel(&xg, k)).abs() <= 1e-9 * 3e-4, "case {case}: v[{k}]");
+                    }
+                    let power = -(x[p] * vel(x, p) + x[q] * vel(x, q));
+                    assert!(power >= -1e-18, "case {case}: contact {i} puts energy in: {power:e}");
+                    assert!(norm(x, i) <= r[i] * (1.0 + 1e-12));
+                }
+            };
+            let mut x0 = xg.clone();
+            for i in 0..m {
+                let (p, q) = (2 * i, 2 * i + 1);
+                if sticks[i] {
+                    x0[p] *= 0.5;
+                    x0[q] *= 0.5;
+                } else {
+                    let (c, s) = (0.05f64.cos(), 0.05f64.sin());
+                    (x0[p], x0[q]) = (c * x0[p] - s * x0[q], s * x0[p] + c * x0[q]);
+                }
+            }
+            let mut x = x0.clone();
+            if fixed_sets(&a, &b, &r, &mut x) {
+                accepted += 1;
+                agrees(&x);
+            } else {
+                assert_eq!(x, x0, "a refused solve leaves x untouched");
+            }
+            // every set flipped
+            let mut flipped = xg.clone();
+            for i in 0..m {
+                let (p, q) = (2 * i, 2 * i + 1);
+                let k = if sticks[i] {
+                    r[i] / norm(&xg, i).max(1e-300)
+                } else {
+                    0.5
+                };
+                flipped[p] *= k;
+                flipped[q] *= k;
+            }
+            let mut x = flipped.clone();
+            if fixed_sets(&a, &b, &r, &mut x) {
+                agrees(&x);
+            }
+        }
+        assert!(mixed > 100, "only {mixed} of 400 cases have mixed sets");
+        assert!(
+            accepted == mixed,
+            "the right sets accepted in {accepted} of {mixed} cases"
+        );
     }
 
     #[test]

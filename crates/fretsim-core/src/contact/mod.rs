@@ -108,7 +108,8 @@ pub struct SlotOutput {
     pub friction_n: [f64; 2],
     /// Sliding velocity of the contact point `[v_t, v_a]` (m/s).
     pub slide_velocity: [f64; 2],
-    /// Contact point position `[t, a]` (m), for the spring-damper anchor.
+    /// Contact point position `[t, a]` (m), for the spring-damper anchor
+    /// (0 with the other friction laws).
     pub position: [f64; 2],
     /// The contact is in adherence.
     pub sticking: bool,
@@ -456,23 +457,26 @@ impl SupportContact {
             }
         }
         // friction: explicit forces first, then the joint Coulomb problem
+        let sdfm = matches!(self.friction, Friction::SpringDamper { .. });
         for k in 0..self.outputs.len() {
             if self.outputs[k].normal_n <= 0.0 {
                 continue;
             }
             let out = self.outputs[k];
             let slot = &self.slots[k];
-            let adherent = matches!(self.friction, Friction::SpringDamper { .. })
-                && slot.sticking
-                && slot.in_contact
-                && !slot.latched;
+            let adherent = sdfm && slot.sticking && slot.in_contact && !slot.latched;
             let rows = if adherent {
                 &self.committed_rows[k]
             } else {
                 &self.rows[k]
             };
             let vs = [dot(&rows[0][..nd], v), dot(&rows[1][..nd], v)];
-            let pos = [dot(&rows[0][..nd], u), dot(&rows[1][..nd], u)];
+            // (the spring-damper anchor is the only reader of the position)
+            let pos = if sdfm {
+                [dot(&rows[0][..nd], u), dot(&rows[1][..nd], u)]
+            } else {
+                [0.0; 2]
+            };
             self.outputs[k].slide_velocity = vs;
             self.outputs[k].position = pos;
             let outcome = friction::trial(&self.friction, &self.slots[k], out.normal_n, vs, pos);
@@ -676,7 +680,10 @@ impl SupportContact {
                     slot.anchor[c] += moved;
                 }
             }
-            self.committed_rows[k] = self.rows[k];
+            if sdfm {
+                // (only the spring-damper adherence reads them)
+                self.committed_rows[k] = self.rows[k];
+            }
         }
     }
 

@@ -350,8 +350,9 @@ fn sliding_angles(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
 /// all-sliding problem of the Schur complement, `v_l = b~ + A~ y` with
 /// `A~ = A_ll - A_ls A_ss^-1 A_sl` and `b~ = b_l - A_ls A_ss^-1 b_s`
 /// (positive semi-definite again), solved by [`sliding_angles`]. It is the
-/// solution when every recovered sticking force is inside its disc, the
-/// sticking test of the caller, and every sliding velocity opposes its
+/// solution when every recovered sticking force is inside its disc (the
+/// sticking test of the caller) with its velocity zero to the Newton
+/// tolerance on the whole problem, and every sliding velocity opposes its
 /// force (checked by [`sliding_angles`]): the KKT conditions of the convex
 /// programme, so the global minimum. False, with `x` untouched, when a
 /// capacity is zero, `A_ss` is singular, or the sets are wrong (the general
@@ -446,12 +447,23 @@ fn fixed_sets(a: &[f64], b: &[f64], r: &[f64], x: &mut [f64]) -> bool {
     if !(0..ns / 2).all(|c| in_disc(xs[2 * c], xs[2 * c + 1], rs[c])) {
         return false;
     }
+    let mut sol = [0.0f64; N];
     for (p, &i) in ks.iter().enumerate() {
-        x[i] = xs[p];
+        sol[i] = xs[p];
     }
     for (p, &i) in kl.iter().enumerate() {
-        x[i] = y[p];
+        sol[i] = y[p];
     }
+    // the sticking velocities vanish on the whole problem too (an
+    // ill-conditioned A_ss would spoil the elimination)
+    let vscale = b.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+    for &i in ks {
+        let v = b[i] + (0..n).map(|j| at(i, j) * sol[j]).sum::<f64>();
+        if v.is_nan() || v.abs() > NEWTON_TOLERANCE * vscale {
+            return false;
+        }
+    }
+    x[..n].copy_from_slice(&sol[..n]);
     true
 }
 

@@ -187,6 +187,12 @@ pub struct SupportContact {
     act: Vec<usize>,
     act_pad: usize,
     flex_act: Vec<f64>,
+    /// The moving DOFs split into the two bending planes, `(u_y, s_y)` then
+    /// `(u_z, s_z)`, `h` of each, with no coupling between the planes in
+    /// `G`: `flex_act` then holds the two `h x h` blocks one after the
+    /// other, and the Coulomb programme's products are formed per plane,
+    /// at half the cost.
+    plane_half: Option<usize>,
     /// `flex_act` is singular: the retained modes cannot tell this
     /// support's moving DOFs apart (e.g. one mode per plane and a bending
     /// slope). The Coulomb programme's `A` is then singular too and its
@@ -306,6 +312,7 @@ impl SupportContact {
             act: (0..nd).collect(),
             act_pad: padded_dofs(nd),
             flex_act: vec![0.0; padded_dofs(nd).pow(2)],
+            plane_half: None,
             singular_flex: false,
             rows_act: vec![0.0; 2 * n_slots * padded_dofs(nd)],
             qp_a: vec![0.0; 4 * n_slots * n_slots],
@@ -343,14 +350,50 @@ impl SupportContact {
         // the DOFs some retained mode moves, and G on them
         let nd = self.n_dofs();
         self.act = (0..nd).filter(|&i| flex[i * nd + i] != 0.0).collect();
-        let np = padded_dofs(self.act.len());
-        self.act_pad = np;
-        self.flex_act = vec![0.0; np * np];
-        for (i, &a) in self.act.iter().enumerate() {
-            for (j, &b) in self.act.iter().enumerate() {
-                self.flex_act[i * np + j] = flex[a * nd + b];
+        // the bending planes: (u_y, s_y) and (u_z, s_z) of each node
+        let kind = |i: usize| i % DOF_PER_NODE;
+        let (y, z): (Vec<usize>, Vec<usize>) = (
+            self.act
+                .iter()
+                .copied()
+                .filter(|&i| kind(i) == Dof::Uy as usize || kind(i) == Dof::Sy as usize)
+                .collect(),
+            self.act
+                .iter()
+                .copied()
+                .filter(|&i| kind(i) == Dof::Uz as usize || kind(i) == Dof::Sz as usize)
+                .collect(),
+        );
+        let h = y.len();
+        let split = y.len() + z.len() == self.act.len()
+            && z.len() == h
+            && matches!(h, 2 | 4 | 6)
+            && y.iter()
+                .all(|&a| z.iter().all(|&b| flex[a * nd + b] == 0.0 && flex[b * nd + a] == 0.0));
+        if split {
+            self.act = y.iter().chain(&z).copied().collect();
+            self.plane_half = Some(h);
+            self.act_pad = 2 * h;
+            self.flex_act = vec![0.0; 2 * h * h];
+            for (blk, dofs) in [&y, &z].into_iter().enumerate() {
+                for (i, &a) in dofs.iter().enumerate() {
+                    for (j, &b) in dofs.iter().enumerate() {
+                        self.flex_act[blk * h * h + i * h + j] = flex[a * nd + b];
+                    }
+                }
+            }
+        } else {
+            let np = padded_dofs(self.act.len());
+            self.plane_half = None;
+            self.act_pad = np;
+            self.flex_act = vec![0.0; np * np];
+            for (i, &a) in self.act.iter().enumerate() {
+                for (j, &b) in self.act.iter().enumerate() {
+                    self.flex_act[i * np + j] = flex[a * nd + b];
+                }
             }
         }
+        let np = self.act_pad;
         self.singular_flex = singular;
         self.rows_act = vec![0.0; 2 * self.slots.len() * np];
         self.scratch.iter_mut().for_each(|x| *x = 0.0);
@@ -578,12 +621,15 @@ impl SupportContact {
             two_over_dt,
         };
         let (a, b) = (&mut self.qp_a[..nn * nn], &mut self.qp_b[..nn]);
-        match np {
-            4 => terms.form::<4>(a, b),
-            8 => terms.form::<8>(a, b),
-            12 => terms.form::<12>(a, b),
-            16 => terms.form::<16>(a, b),
-            _ => terms.form::<MAX_SUPPORT_DOFS>(a, b),
+        match (self.plane_half, np) {
+            (Some(2), _) => terms.form_planes::<2>(a, b),
+            (Some(4), _) => terms.form_planes::<4>(a, b),
+            (Some(_), _) => terms.form_planes::<6>(a, b),
+            (None, 4) => terms.form::<4>(a, b),
+            (None, 8) => terms.form::<8>(a, b),
+            (None, 12) => terms.form::<12>(a, b),
+            (None, 16) => terms.form::<16>(a, b),
+            (None, _) => terms.form::<MAX_SUPPORT_DOFS>(a, b),
         }
         for (c, k) in self.candidates.iter().enumerate() {
             self.qp_r[c] = k.capacity_n;
@@ -895,6 +941,34 @@ impl CoulombTerms<'_> {
                 a[jb * nn + ia] = x;
             }
             b[jb] = dot(rb, &v);
+        }
+    }
+
+    /// [`CoulombTerms::form`] for moving DOFs split into the two bending
+    /// planes, `H` each, `G` block diagonal (`g` its two `H x H` blocks):
+    /// every product is the sum of the planes' own.
+    #[inline(always)]
+    fn form_planes<const H: usize>(&self, a: &mut [f64], b: &mut [f64]) {
+        let nn = b.len();
+        let gy = self.g[..H * H].as_chunks::<H>().0;
+        let gz = self.g[H * H..2 * H * H].as_chunks::<H>().0;
+        let rows = self.rows[..nn * 2 * H].as_chunks::<H>().0;
+        let (ry, rz) = (|k: usize| &rows[2 * k], |k: usize| &rows[2 * k + 1]);
+        let mut vy: [f64; H] = sym_times(gy, &self.df[..H]);
+        let mut vz: [f64; H] = sym_times(gz, &self.df[H..2 * H]);
+        for (x, &vk) in vy.iter_mut().chain(vz.iter_mut()).zip(&self.v[..2 * H]) {
+            *x = vk + self.two_over_dt * *x;
+        }
+        for jb in 0..nn {
+            let gry: [f64; H] = sym_times(gy, ry(jb));
+            let grz: [f64; H] = sym_times(gz, rz(jb));
+            // A is symmetric: the upper triangle, mirrored
+            for ia in 0..=jb {
+                let x = self.two_over_dt * (dot(ry(ia), &gry) + dot(rz(ia), &grz));
+                a[ia * nn + jb] = x;
+                a[jb * nn + ia] = x;
+            }
+            b[jb] = dot(ry(jb), &vy) + dot(rz(jb), &vz);
         }
     }
 }

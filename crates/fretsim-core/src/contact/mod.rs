@@ -1078,3 +1078,79 @@ fn add_kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64, scal
         rows[1][o + Dof::Sz as usize] -= radius * ss * n[1];
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The per-plane products of the Coulomb programme equal the full ones
+    /// when `G` couples no DOF of one bending plane with one of the other:
+    /// a random block-diagonal `G` of SI scale (m/N) over three nodes'
+    /// `(u_y, s_y)` and `(u_z, s_z)`, two contacts' rows, force changes and
+    /// velocities, through both.
+    #[test]
+    fn per_plane_products_equal_the_full_ones() {
+        const H: usize = 6;
+        let mut seed = 0x853c_49e6_748f_ea9bu64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // symmetric blocks B B^T, 1e-9 m/N
+        let mut block = || {
+            let m: Vec<f64> = (0..H * H).map(|_| rnd()).collect();
+            let mut g = vec![0.0; H * H];
+            for i in 0..H {
+                for j in 0..H {
+                    g[i * H + j] = 1e-9 * (0..H).map(|k| m[i * H + k] * m[j * H + k]).sum::<f64>();
+                }
+            }
+            g
+        };
+        let (gy, gz) = (block(), block());
+        let mut full = vec![0.0; 4 * H * H];
+        for i in 0..H {
+            for j in 0..H {
+                full[i * 2 * H + j] = gy[i * H + j];
+                full[(H + i) * 2 * H + H + j] = gz[i * H + j];
+            }
+        }
+        let packed: Vec<f64> = gy.iter().chain(&gz).copied().collect();
+        let nn = 4;
+        let rows: Vec<f64> = (0..nn * 2 * H).map(|_| rnd()).collect();
+        let df: Vec<f64> = (0..2 * H).map(|_| 0.1 * rnd()).collect();
+        let v: Vec<f64> = (0..2 * H).map(|_| 1e-3 * rnd()).collect();
+        let terms = |g| CoulombTerms {
+            g,
+            rows: &rows,
+            df: &df,
+            v: &v,
+            two_over_dt: 8e4,
+        };
+        let (mut a1, mut b1) = (vec![0.0; nn * nn], vec![0.0; nn]);
+        let (mut a2, mut b2) = (vec![0.0; nn * nn], vec![0.0; nn]);
+        terms(&full[..]).form::<{ 2 * H }>(&mut a1, &mut b1);
+        terms(&packed[..]).form_planes::<H>(&mut a2, &mut b2);
+        let amax = a1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let bmax = b1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(amax > 0.0 && bmax > 0.0);
+        for (x, y) in a1.iter().zip(&a2) {
+            assert!((x - y).abs() <= 1e-13 * amax, "A: {x:e} vs {y:e}");
+        }
+        for (x, y) in b1.iter().zip(&b2) {
+            assert!((x - y).abs() <= 1e-13 * bmax, "b: {x:e} vs {y:e}");
+        }
+        // and A is (2/dt) P G P^T by its definition
+        for i in 0..nn {
+            for j in 0..nn {
+                let gp: Vec<f64> = (0..2 * H)
+                    .map(|r| (0..2 * H).map(|c| full[r * 2 * H + c] * rows[j * 2 * H + c]).sum())
+                    .collect();
+                let want = 8e4 * (0..2 * H).map(|r| rows[i * 2 * H + r] * gp[r]).sum::<f64>();
+                assert!((a2[i * nn + j] - want).abs() <= 1e-12 * amax, "A[{i}][{j}]");
+            }
+        }
+    }
+}

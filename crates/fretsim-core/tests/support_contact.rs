@@ -1,0 +1,111 @@
+//! One support's contact state (`SupportContact`) beyond its force laws:
+//! the contact types' names and indices used by the outputs, the DOF
+//! bookkeeping of a support, and its friction memory (snapshot, restore,
+//! reset). Supports of the HWD05 cantilever (`canonical::support`,
+//! K = 1e6 N/m) at micrometre displacements.
+
+use fretsim_core::canonical;
+use fretsim_core::case::{Bar, ContactModel, Friction, SupportGeometry};
+use fretsim_core::contact::{ContactType, SlotOutput, SupportContact};
+use fretsim_core::tube::{Dof, DOF_PER_NODE};
+
+/// The names the outputs use for the contact types, and their index in
+/// `ContactType::ALL` (the order of the per-type statistics).
+#[test]
+fn contact_types_are_named_and_indexed_in_output_order() {
+    let names: Vec<&str> = ContactType::ALL.iter().map(|t| t.as_str()).collect();
+    assert_eq!(names, ["point", "segment", "edge"]);
+    for (i, t) in ContactType::ALL.iter().enumerate() {
+        assert_eq!(t.index(), i, "{t:?}");
+    }
+}
+
+const K: f64 = 1e6; // N/m, canonical::support
+const C: f64 = 1e-5; // clearance (m)
+const KA: f64 = 1e5; // adherence stiffness (N/m)
+
+/// A point contact on one bar at 90 deg (outward normal +z, tangent
+/// t = e_x x n = -y) at node 29, spring-damper friction.
+fn pressed_point() -> SupportContact {
+    let mut s = canonical::support(
+        canonical::HWD05_CANTILEVER_SUPPORT_NODE,
+        SupportGeometry::Bars(vec![Bar {
+            normal_angle_rad: std::f64::consts::FRAC_PI_2,
+            clearance_m: C,
+        }]),
+        ContactModel::Point,
+    );
+    s.friction = Friction::SpringDamper {
+        mu_static: 0.3,
+        mu_dynamic: 0.3,
+        stiffness_n_per_m: KA,
+        damping_n_s_per_m: 0.0,
+    };
+    SupportContact::new(&canonical::hwd05_cantilever(), &s)
+}
+
+fn at(y: f64, z: f64) -> Vec<f64> {
+    let mut u = vec![0.0; DOF_PER_NODE];
+    u[Dof::Uy as usize] = y;
+    u[Dof::Uz as usize] = z;
+    u
+}
+
+fn forces(sup: &mut SupportContact, u: &[f64]) -> Vec<f64> {
+    let nd = sup.n_dofs();
+    let mut f = vec![0.0; nd];
+    sup.evaluate(u, &vec![0.0; nd], &vec![0.0; nd], 2e5, &mut f);
+    f
+}
+
+/// The tube pressed C into the bar (Fn = K C = 10 N) touches it for the
+/// first time and enters adherence there; moved by dy along y it is held
+/// by the adherence spring, `f_y = -K_a dy` (|f| = 0.2 N < mu Fn = 3 N).
+/// A snapshot of the memory put back after the contact separated (which
+/// clears the memory) gives that spring back; a reset clears it, and the
+/// outputs with it: at rest, with nothing pulling it along the bar, the
+/// new contact carries no friction force.
+#[test]
+fn memory_snapshot_restores_the_adherence_and_reset_clears_it() {
+    let mut sup = pressed_point();
+    let (u0, dy) = (at(0.0, 2.0 * C), 2e-6);
+    let u1 = at(dy, 2.0 * C);
+    forces(&mut sup, &u0);
+    assert!((sup.outputs()[0].normal_n - K * C).abs() < 1e-9 * K * C);
+    sup.commit(&u0);
+    let held = |sup: &mut SupportContact, what: &str| {
+        let f = forces(sup, &u1);
+        let o = sup.outputs()[0];
+        assert!(o.sticking, "{what}: adherence");
+        assert!(
+            (f[Dof::Uy as usize] + KA * dy).abs() < 1e-9 * KA * dy,
+            "{what}: f_y = {} N, want {} N",
+            f[Dof::Uy as usize],
+            -KA * dy
+        );
+        assert!((f[Dof::Uz as usize] + K * C).abs() < 1e-9 * K * C, "{what}: f_z");
+    };
+    held(&mut sup, "held");
+    let snap = sup.memory();
+    // separated: the memory is cleared at the commit
+    forces(&mut sup, &at(0.0, 0.0));
+    assert_eq!(sup.outputs()[0].normal_n, 0.0);
+    sup.commit(&at(0.0, 0.0));
+    sup.set_memory(&snap);
+    assert!(
+        (sup.outputs()[0].normal_n - K * C).abs() < 1e-9 * K * C,
+        "the outputs are part of the snapshot"
+    );
+    held(&mut sup, "restored");
+    // a reset forgets the outputs and the adherence
+    sup.reset();
+    assert_eq!(sup.outputs()[0], SlotOutput::default());
+    // a new contact at rest with nothing pulling it along the bar: no
+    // friction force
+    let f = forces(&mut sup, &u1);
+    assert!(
+        f[Dof::Uy as usize].abs() < 1e-9 * KA * dy,
+        "after a reset the contact is new, no spring from the old anchor: f_y = {} N",
+        f[Dof::Uy as usize]
+    );
+}

@@ -5,7 +5,7 @@
 //! K = 1e6 N/m) at micrometre displacements.
 
 use fretsim_core::canonical;
-use fretsim_core::case::{Bar, ContactModel, Friction, SupportGeometry};
+use fretsim_core::case::{Bar, ContactModel, EdgeContact, Friction, SupportGeometry};
 use fretsim_core::contact::{ContactType, SlotOutput, SupportContact};
 use fretsim_core::tube::{Dof, DOF_PER_NODE};
 
@@ -108,4 +108,57 @@ fn memory_snapshot_restores_the_adherence_and_reset_clears_it() {
         "after a reset the contact is new, no spring from the old anchor: f_y = {} N",
         f[Dof::Uy as usize]
     );
+}
+
+const KG: f64 = 2e8; // gap stiffness (N/m^2)
+const W: f64 = 0.015; // support width (m)
+
+/// The support nodes of a finite-width support at node 29 with the
+/// straight tube `uz(x) = z0 + s (x - x_A)` (displacements and slopes).
+fn straight(sup: &SupportContact, z0: f64, s: f64) -> Vec<f64> {
+    let tube = canonical::hwd05_cantilever();
+    let mut u = vec![0.0; sup.n_dofs()];
+    for (k, &node) in sup.nodes.iter().enumerate() {
+        let x = tube.node_x_m[node] - sup.x_m;
+        u[k * DOF_PER_NODE + Dof::Uz as usize] = z0 + s * x;
+        u[k * DOF_PER_NODE + Dof::Sz as usize] = s;
+    }
+    u
+}
+
+/// HWD05's contact type of a finite-width support: segment while the PCN
+/// touches, edge while only the part of the support beyond it does. A
+/// straight tube tilted about the PCN by s = 4e-3 presses the 90 deg bar
+/// (clearance C) from x = C / s to the edge x = w / 2: edge contact, with
+/// the distributed force `K_g s (w/2 - C/s)^2 / 2` = 10 N. Translated by
+/// 2C it is a segment contact of `K_g w C` = 30 N.
+#[test]
+fn width_support_reports_edge_contact_only_while_the_pcn_is_clear() {
+    let mut s = canonical::support(
+        canonical::HWD05_CANTILEVER_SUPPORT_NODE,
+        SupportGeometry::Bars(vec![Bar {
+            normal_angle_rad: std::f64::consts::FRAC_PI_2,
+            clearance_m: C,
+        }]),
+        ContactModel::FiniteWidth {
+            width_m: W,
+            gap_stiffness_n_per_m2: KG,
+            edge_contact: EdgeContact::Distributed,
+        },
+    );
+    s.friction = Friction::None;
+    let mut sup = SupportContact::new(&canonical::hwd05_cantilever(), &s);
+    let slope = 4e-3;
+    let u = straight(&sup, 0.0, slope);
+    forces(&mut sup, &u);
+    let o = sup.outputs()[0];
+    let want = 0.5 * KG * slope * (0.5 * W - C / slope).powi(2);
+    assert_eq!(o.kind, ContactType::Edge, "{o:?}");
+    assert!((o.normal_n - want).abs() < 1e-9 * want, "{} N vs {want} N", o.normal_n);
+    let u = straight(&sup, 2.0 * C, 0.0);
+    forces(&mut sup, &u);
+    let o = sup.outputs()[0];
+    let want = KG * W * C;
+    assert_eq!(o.kind, ContactType::Segment, "{o:?}");
+    assert!((o.normal_n - want).abs() < 1e-9 * want, "{} N vs {want} N", o.normal_n);
 }

@@ -128,10 +128,11 @@ fn straight(sup: &SupportContact, z0: f64, s: f64) -> Vec<f64> {
 
 /// HWD05's contact type of a finite-width support: segment while the PCN
 /// touches, edge while only the part of the support beyond it does. A
-/// straight tube tilted about the PCN by s = 4e-3 presses the 90 deg bar
-/// (clearance C) from x = C / s to the edge x = w / 2: edge contact, with
-/// the distributed force `K_g s (w/2 - C/s)^2 / 2` = 10 N. Translated by
-/// 2C it is a segment contact of `K_g w C` = 30 N.
+/// straight tube with the PCN moved C/2 toward the 90 deg bar (clearance
+/// C) and tilted by s = 4e-3 presses it from x = C / (2 s) to the edge
+/// x = w / 2: edge contact, with the distributed force
+/// `K_g s (w/2 - C/(2s))^2 / 2` = 15.6 N. Translated by 2C it is a segment
+/// contact of `K_g w C` = 30 N.
 #[test]
 fn width_support_reports_edge_contact_only_while_the_pcn_is_clear() {
     let mut s = canonical::support(
@@ -149,10 +150,10 @@ fn width_support_reports_edge_contact_only_while_the_pcn_is_clear() {
     s.friction = Friction::None;
     let mut sup = SupportContact::new(&canonical::hwd05_cantilever(), &s);
     let slope = 4e-3;
-    let u = straight(&sup, 0.0, slope);
+    let u = straight(&sup, 0.5 * C, slope);
     forces(&mut sup, &u);
     let o = sup.outputs()[0];
-    let want = 0.5 * KG * slope * (0.5 * W - C / slope).powi(2);
+    let want = 0.5 * KG * slope * (0.5 * W - 0.5 * C / slope).powi(2);
     assert_eq!(o.kind, ContactType::Edge, "{o:?}");
     assert!((o.normal_n - want).abs() < 1e-9 * want, "{} N vs {want} N", o.normal_n);
     let u = straight(&sup, 2.0 * C, 0.0);

@@ -163,3 +163,77 @@ fn width_support_reports_edge_contact_only_while_the_pcn_is_clear() {
     assert_eq!(o.kind, ContactType::Segment, "{o:?}");
     assert!((o.normal_n - want).abs() < 1e-9 * want, "{} N vs {want} N", o.normal_n);
 }
+
+/// A point contact in a drilled hole of clearance C at node 29.
+fn hole(friction: Friction) -> SupportContact {
+    let mut s = canonical::support(
+        canonical::HWD05_CANTILEVER_SUPPORT_NODE,
+        SupportGeometry::DrilledHole { clearance_m: C },
+        ContactModel::Point,
+    );
+    s.friction = friction;
+    SupportContact::new(&canonical::hwd05_cantilever(), &s)
+}
+
+/// In a drilled hole the contact point follows the direction of the
+/// tube's displacement, so its frame turns when the tube moves around the
+/// hole. A spring-damper contact that stuck at `(2C, 0)` (normal +y,
+/// tangent +z) and was moved by dz = 1 um along z within the step is held
+/// where it stuck, through the frame of its last commit: the adherence
+/// spring pulls it back along that tangent, `f_z = -K_a dz`, on top of
+/// the normal force `-K (r - C) dz / r`. (Measured in the turned frame the
+/// contact point would not have moved at all.)
+#[test]
+fn adherence_in_a_drilled_hole_holds_in_the_frame_it_stuck_in() {
+    let mut sup = hole(Friction::SpringDamper {
+        mu_static: 0.3,
+        mu_dynamic: 0.3,
+        stiffness_n_per_m: KA,
+        damping_n_s_per_m: 0.0,
+    });
+    let y0 = 2.0 * C;
+    forces(&mut sup, &at(y0, 0.0));
+    sup.commit(&at(y0, 0.0));
+    assert!(sup.outputs()[0].sticking);
+    let dz = 1e-6;
+    let f = forces(&mut sup, &at(y0, dz));
+    let r = (y0 * y0 + dz * dz).sqrt();
+    let fn_n = K * (r - C);
+    let want = -fn_n * dz / r - KA * dz;
+    assert!(sup.outputs()[0].sticking, "{:?}", sup.outputs()[0]);
+    assert!(
+        (f[Dof::Uz as usize] - want).abs() < 1e-9 * KA * dz,
+        "f_z = {} N, want {want} N",
+        f[Dof::Uz as usize]
+    );
+}
+
+/// The sliding velocity reported for a force-balance contact is that of
+/// the contact point in its current frame: the tube at 45 deg in the hole,
+/// `(2C, 2C)`, moving at v_z, slides along the current tangent
+/// `(-1, 1) / sqrt 2` at `v_z / sqrt 2`, even though it stuck at the last
+/// commit in the frame of `(2C, 0)` (where it would read v_z).
+#[test]
+fn sliding_velocity_in_a_drilled_hole_is_read_in_the_current_frame() {
+    let mut sup = hole(Friction::ForceBalance {
+        mu_static: 0.3,
+        mu_dynamic: 0.3,
+        v0_m_per_s: 1e-4,
+    });
+    let y0 = 2.0 * C;
+    forces(&mut sup, &at(y0, 0.0));
+    sup.commit(&at(y0, 0.0));
+    assert!(sup.outputs()[0].sticking);
+    let vz = 1e-3;
+    let nd = sup.n_dofs();
+    let mut v = vec![0.0; nd];
+    v[Dof::Uz as usize] = vz;
+    let mut f = vec![0.0; nd];
+    sup.evaluate(&at(y0, y0), &v, &vec![0.0; nd], 2e5, &mut f);
+    let vs = sup.outputs()[0].slide_velocity;
+    let want = vz / 2f64.sqrt();
+    assert!(
+        (vs[0] - want).abs() < 1e-12 * vz && vs[1] == 0.0,
+        "sliding velocity {vs:?}, want [{want}, 0]"
+    );
+}

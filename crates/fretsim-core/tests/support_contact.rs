@@ -60,7 +60,8 @@ fn forces(sup: &mut SupportContact, u: &[f64]) -> Vec<f64> {
 
 /// The tube pressed C into the bar (Fn = K C = 10 N) touches it for the
 /// first time and enters adherence there; moved by dy along y it is held
-/// by the adherence spring, `f_y = -K_a dy` (|f| = 0.2 N < mu Fn = 3 N).
+/// by the adherence spring, `f_y = -K_a dy` (|f| = 0.2 N < mu Fn = 3 N),
+/// which stores `K_a dy^2 / 2` besides the contact spring's `K C^2 / 2`.
 /// A snapshot of the memory put back after the contact separated (which
 /// clears the memory) gives that spring back; a reset clears it, and the
 /// outputs with it: at rest, with nothing pulling it along the bar, the
@@ -84,6 +85,13 @@ fn memory_snapshot_restores_the_adherence_and_reset_clears_it() {
             -KA * dy
         );
         assert!((f[Dof::Uz as usize] + K * C).abs() < 1e-9 * K * C, "{what}: f_z");
+        // stored: the contact spring and the adherence spring
+        let e = 0.5 * K * C * C + 0.5 * KA * dy * dy;
+        assert!(
+            (o.energy_j - e).abs() < 1e-9 * e,
+            "{what}: energy {} J vs {e} J",
+            o.energy_j
+        );
     };
     held(&mut sup, "held");
     let snap = sup.memory();

@@ -1,8 +1,9 @@
 //! One support's contact state (`SupportContact`) beyond its force laws:
-//! the contact types' names and indices used by the outputs, the DOF
-//! bookkeeping of a support, and its friction memory (snapshot, restore,
-//! reset). Supports of the HWD05 cantilever (`canonical::support`,
-//! K = 1e6 N/m) at micrometre displacements.
+//! the contact types' names and indices used by the outputs, the contact
+//! type of the finite-width model, its friction memory (snapshot, restore,
+//! reset, the stored adherence energy) and the frame a drilled-hole
+//! contact is measured in. Supports of the HWD05 cantilever
+//! (`canonical::support`, K = 1e6 N/m) at micrometre displacements.
 
 use fretsim_core::canonical;
 use fretsim_core::case::{Bar, ContactModel, EdgeContact, Friction, SupportGeometry};

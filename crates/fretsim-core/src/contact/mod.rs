@@ -58,11 +58,13 @@
 
 pub mod coulomb;
 pub mod edge;
+mod programme;
 pub mod segment;
 
 use crate::case::{ContactModel, EdgeContact, Friction, Support, SupportGeometry};
 use crate::friction::{self, FrictionSlot, FrictionTrial};
 use crate::tube::{Dof, Tube, DOF_PER_NODE};
+use programme::{padded_dofs, CoulombTerms};
 use segment::{LoadWeights, LocalElement};
 
 /// Largest number of contact DOFs of one support (three nodes).
@@ -183,7 +185,7 @@ pub struct SupportContact {
     scratch: Vec<f64>,
     /// Contact DOFs that some retained mode moves (support-local), and the
     /// step flexibility on them (row major, padded with zeros to
-    /// `act_pad x act_pad`, one of [`PADDED_DOFS`]).
+    /// `act_pad x act_pad`, one of [`programme::PADDED_DOFS`]).
     act: Vec<usize>,
     act_pad: usize,
     flex_act: Vec<f64>,
@@ -893,104 +895,9 @@ impl SupportContact {
     }
 }
 
-/// Padded DOF counts of the Coulomb programme's dense kernels: a support's
-/// moving DOFs, padded with zeros to the next of these, run in
-/// fixed-length loops on registers (the compiler vectorises them).
-const PADDED_DOFS: [usize; 5] = [4, 8, 12, 16, MAX_SUPPORT_DOFS];
-
-/// The smallest of [`PADDED_DOFS`] that holds `n` DOFs.
-fn padded_dofs(n: usize) -> usize {
-    PADDED_DOFS.into_iter().find(|&p| p >= n).unwrap_or(MAX_SUPPORT_DOFS)
-}
-
-/// The data of a support's Coulomb programme ([`coulomb`]) on its moving
-/// DOFs, padded with zeros to `N` (one of [`PADDED_DOFS`]): the step
-/// flexibility `g` (`N x N`), the contacts' sliding-velocity rows `P`
-/// (`nn x N`), the force change `df` of this evaluation and the
-/// velocities `v`.
-struct CoulombTerms<'a> {
-    g: &'a [f64],
-    rows: &'a [f64],
-    df: &'a [f64],
-    v: &'a [f64],
-    two_over_dt: f64,
-}
-
-impl CoulombTerms<'_> {
-    /// `A = (2/dt) P G P^T` into `a` (`nn x nn`) and `b = P vel` into `b`,
-    /// with `vel = v + (2/dt) G df` the velocity the DOFs would have with
-    /// the forces known so far. (The zero padding adds exact zeros to
-    /// every sum: the numbers are those of the unpadded products.)
-    #[inline(always)]
-    fn form<const N: usize>(&self, a: &mut [f64], b: &mut [f64]) {
-        let nn = b.len();
-        let g = self.g[..N * N].as_chunks::<N>().0;
-        let rows = self.rows[..nn * N].as_chunks::<N>().0;
-        // G df by columns (G is symmetric): independent lanes, no long
-        // dependency chain of a row dot product
-        let mut v: [f64; N] = sym_times(g, &self.df[..N]);
-        for (x, &vk) in v.iter_mut().zip(&self.v[..N]) {
-            *x = vk + self.two_over_dt * *x;
-        }
-        for (jb, rb) in rows.iter().enumerate() {
-            let gr: [f64; N] = sym_times(g, rb);
-            // A is symmetric: the upper triangle, mirrored
-            for ia in 0..=jb {
-                let x = self.two_over_dt * dot(&rows[ia], &gr);
-                a[ia * nn + jb] = x;
-                a[jb * nn + ia] = x;
-            }
-            b[jb] = dot(rb, &v);
-        }
-    }
-
-    /// [`CoulombTerms::form`] for moving DOFs split into the two bending
-    /// planes, `H` each, `G` block diagonal (`g` its two `H x H` blocks):
-    /// every product is the sum of the planes' own.
-    #[inline(always)]
-    fn form_planes<const H: usize>(&self, a: &mut [f64], b: &mut [f64]) {
-        let nn = b.len();
-        let gy = self.g[..H * H].as_chunks::<H>().0;
-        let gz = self.g[H * H..2 * H * H].as_chunks::<H>().0;
-        let rows = self.rows[..nn * 2 * H].as_chunks::<H>().0;
-        let (ry, rz) = (|k: usize| &rows[2 * k], |k: usize| &rows[2 * k + 1]);
-        let mut vy: [f64; H] = sym_times(gy, &self.df[..H]);
-        let mut vz: [f64; H] = sym_times(gz, &self.df[H..2 * H]);
-        for (x, &vk) in vy.iter_mut().chain(vz.iter_mut()).zip(&self.v[..2 * H]) {
-            *x = vk + self.two_over_dt * *x;
-        }
-        for jb in 0..nn {
-            let gry: [f64; H] = sym_times(gy, ry(jb));
-            let grz: [f64; H] = sym_times(gz, rz(jb));
-            // A is symmetric: the upper triangle, mirrored
-            for ia in 0..=jb {
-                let x = self.two_over_dt * (dot(ry(ia), &gry) + dot(rz(ia), &grz));
-                a[ia * nn + jb] = x;
-                a[jb * nn + ia] = x;
-            }
-            b[jb] = dot(ry(jb), &vy) + dot(rz(jb), &vz);
-        }
-    }
-}
-
 #[inline]
 fn norm2(x: [f64; 2]) -> f64 {
     (x[0] * x[0] + x[1] * x[1]).sqrt()
-}
-
-/// `G x` for a symmetric `G` (`N` rows), as a sum of scaled columns
-/// skipping the zero entries of `x`.
-#[inline(always)]
-fn sym_times<const N: usize>(g: &[[f64; N]], x: &[f64]) -> [f64; N] {
-    let mut out = [0.0; N];
-    for (gj, &c) in g.iter().zip(x) {
-        if c != 0.0 {
-            for (o, &gji) in out.iter_mut().zip(gj) {
-                *o += gji * c;
-            }
-        }
-    }
-    out
 }
 
 #[inline(always)]
@@ -1076,81 +983,5 @@ fn add_kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64, scal
         rows[1][o + Dof::Uz as usize] -= radius * sd * n[1];
         rows[1][o + Dof::Sy as usize] -= radius * ss * n[0];
         rows[1][o + Dof::Sz as usize] -= radius * ss * n[1];
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The per-plane products of the Coulomb programme equal the full ones
-    /// when `G` couples no DOF of one bending plane with one of the other:
-    /// a random block-diagonal `G` of SI scale (m/N) over three nodes'
-    /// `(u_y, s_y)` and `(u_z, s_z)`, two contacts' rows, force changes and
-    /// velocities, through both.
-    #[test]
-    fn per_plane_products_equal_the_full_ones() {
-        const H: usize = 6;
-        let mut seed = 0x853c_49e6_748f_ea9bu64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        // symmetric blocks B B^T, 1e-9 m/N
-        let mut block = || {
-            let m: Vec<f64> = (0..H * H).map(|_| rnd()).collect();
-            let mut g = vec![0.0; H * H];
-            for i in 0..H {
-                for j in 0..H {
-                    g[i * H + j] = 1e-9 * (0..H).map(|k| m[i * H + k] * m[j * H + k]).sum::<f64>();
-                }
-            }
-            g
-        };
-        let (gy, gz) = (block(), block());
-        let mut full = vec![0.0; 4 * H * H];
-        for i in 0..H {
-            for j in 0..H {
-                full[i * 2 * H + j] = gy[i * H + j];
-                full[(H + i) * 2 * H + H + j] = gz[i * H + j];
-            }
-        }
-        let packed: Vec<f64> = gy.iter().chain(&gz).copied().collect();
-        let nn = 4;
-        let rows: Vec<f64> = (0..nn * 2 * H).map(|_| rnd()).collect();
-        let df: Vec<f64> = (0..2 * H).map(|_| 0.1 * rnd()).collect();
-        let v: Vec<f64> = (0..2 * H).map(|_| 1e-3 * rnd()).collect();
-        let terms = |g| CoulombTerms {
-            g,
-            rows: &rows,
-            df: &df,
-            v: &v,
-            two_over_dt: 8e4,
-        };
-        let (mut a1, mut b1) = (vec![0.0; nn * nn], vec![0.0; nn]);
-        let (mut a2, mut b2) = (vec![0.0; nn * nn], vec![0.0; nn]);
-        terms(&full[..]).form::<{ 2 * H }>(&mut a1, &mut b1);
-        terms(&packed[..]).form_planes::<H>(&mut a2, &mut b2);
-        let amax = a1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let bmax = b1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        assert!(amax > 0.0 && bmax > 0.0);
-        for (x, y) in a1.iter().zip(&a2) {
-            assert!((x - y).abs() <= 1e-13 * amax, "A: {x:e} vs {y:e}");
-        }
-        for (x, y) in b1.iter().zip(&b2) {
-            assert!((x - y).abs() <= 1e-13 * bmax, "b: {x:e} vs {y:e}");
-        }
-        // and A is (2/dt) P G P^T by its definition
-        for i in 0..nn {
-            for j in 0..nn {
-                let gp: Vec<f64> = (0..2 * H)
-                    .map(|r| (0..2 * H).map(|c| full[r * 2 * H + c] * rows[j * 2 * H + c]).sum())
-                    .collect();
-                let want = 8e4 * (0..2 * H).map(|r| rows[i * 2 * H + r] * gp[r]).sum::<f64>();
-                assert!((a2[i * nn + j] - want).abs() <= 1e-12 * amax, "A[{i}][{j}]");
-            }
-        }
     }
 }

@@ -1833,6 +1833,38 @@ mod tests {
     /// one, and for the fast contraction of a stiff contact one iteration
     /// before it; for a slow one (or a slow earlier step) the estimate is
     /// not used.
+    /// The acceptance threshold is the contraction bound itself,
+    /// `rho / (1 - rho) |F(f) - f| <= eps_F |F(f)|`, on either side of it
+    /// (rho = 0.1: 1.11 times the change), and the estimate is used below
+    /// rho = 0.2 only.
+    #[test]
+    fn the_contraction_estimate_is_the_bound_rho_over_one_minus_rho() {
+        let (tol, fnrm) = (1e-6, 4.0);
+        let bound = tol * tol * fnrm;
+        let factor = (0.1f64 / 0.9).powi(2);
+        for (side, accept) in [(1.05, false), (0.95, true)] {
+            // dn with dn (rho / (1 - rho))^2 = side * bound, rho = 0.1
+            let dn = side * bound / factor;
+            let d_prev = dn / 0.01;
+            assert_eq!(fixed_point_converged(dn, fnrm, d_prev, 0.0, tol), accept, "{side}");
+        }
+        // rho exactly at the limit, by measurement or by the floor: the
+        // plain test only
+        let dn = 2.0 * bound;
+        assert!(!fixed_point_converged(dn, fnrm, dn / 0.04, 0.0, tol));
+        assert!(!fixed_point_converged(
+            dn,
+            fnrm,
+            dn / 1e-6,
+            ESTIMATE_MAX_CONTRACTION,
+            tol
+        ));
+        assert!(fixed_point_converged(dn, fnrm, dn / 1e-6, 0.0, tol));
+        // the first iteration of a step: the plain test only
+        assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 0.0, tol));
+        assert!(fixed_point_converged(0.5 * bound, fnrm, f64::INFINITY, 0.0, tol));
+    }
+
     #[test]
     fn the_contraction_estimate_accepts_early_and_within_the_tolerance() {
         let tol = 1e-6;

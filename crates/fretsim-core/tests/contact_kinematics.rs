@@ -439,3 +439,89 @@ fn a_tube_inside_the_clearance_at_its_nodes_still_touches_between_them() {
     );
     assert!(s.outputs()[0].normal_n > 0.0);
 }
+
+#[test]
+fn a_tube_a_hair_past_the_clearance_feels_the_bar() {
+    // the point model against a bar at 0 deg, the tube 3e-13 C past the
+    // clearance along the normal: a force K (u_y - C) of a few pN, however
+    // small, so that no free-flight shortcut skips a true contact (its
+    // margin is 1e-12 of C^2 inward)
+    let mut s = contact(bars(&[0.0]), ContactModel::Point, Friction::None);
+    let y = C * (1.0 + 3e-13);
+    let f = forces(&mut s, &lateral(y, 0.0), &vec![0.0; DOF_PER_NODE]);
+    let want = -K * (y - C);
+    assert!(want < 0.0);
+    assert!(
+        (f[Dof::Uy as usize] - want).abs() <= 1e-9 * want.abs(),
+        "{:e} N vs {want:e} N",
+        f[Dof::Uy as usize]
+    );
+}
+
+#[test]
+fn a_tube_near_the_clearance_bulging_toward_the_bar_touches_it() {
+    // every node 0.9 C toward a bar at 0 deg, the PCN's slope bulging the
+    // tip-side element further toward it: v(xi) = 0.9 C + le theta H2(xi),
+    // le theta = 1.5 C, past C inside the support's half width. (The
+    // bulge's direction matters here: mirrored, the control points would
+    // all lie within the clearance.) Its load is K_g times the integrated
+    // penetration, as in the test above.
+    let mut s = contact(bars(&[0.0]), width(), Friction::None);
+    let le = canonical::hwd05_cantilever().length_m() / 30.0;
+    let nd = s.n_dofs();
+    let xi_edge = 0.5 * W / le;
+    let h2 = |xi: f64| xi - 2.0 * xi * xi + xi * xi * xi;
+    let theta = 1.5 * C / le;
+    let mut u = vec![0.0; nd];
+    for k in 0..3 {
+        u[k * DOF_PER_NODE + Dof::Uy as usize] = 0.9 * C;
+    }
+    u[DOF_PER_NODE + Dof::Sy as usize] = theta;
+    let f = forces(&mut s, &u, &vec![0.0; nd]);
+    let fy: f64 = (0..3).map(|k| f[k * DOF_PER_NODE + Dof::Uy as usize]).sum();
+    let n = 20_000;
+    let h = xi_edge / n as f64;
+    let pen = |xi: f64| (0.9 * C + le * theta * h2(xi) - C).max(0.0);
+    let simpson: f64 = (0..=n)
+        .map(|i| {
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            w * pen(i as f64 * h)
+        })
+        .sum::<f64>()
+        * h
+        / 3.0;
+    let want = -KG * simpson * le;
+    assert!(want < 0.0, "the set-up penetrates: {want:e}");
+    // (the kink where the penetration starts costs Simpson's rule some
+    // accuracy: 1e-6 relative at 20,000 intervals)
+    assert!(
+        (fy - want).abs() <= 1e-5 * want.abs(),
+        "normal load {fy:e} N vs K_g int pen dx = {want:e} N"
+    );
+}
+
+#[test]
+fn an_interference_fit_presses_a_centred_tube() {
+    // a bar at 0 deg with a clearance of -C (interference): the centred
+    // tube is pressed by K C, in -y
+    let mut s = contact(
+        SupportGeometry::Bars(vec![Bar {
+            normal_angle_rad: 0.0,
+            clearance_m: -C,
+        }]),
+        ContactModel::Point,
+        Friction::None,
+    );
+    let f = forces(&mut s, &lateral(0.0, 0.0), &vec![0.0; DOF_PER_NODE]);
+    assert!(
+        (f[Dof::Uy as usize] + K * C).abs() <= 1e-12 * K * C,
+        "{:e} N",
+        f[Dof::Uy as usize]
+    );
+}

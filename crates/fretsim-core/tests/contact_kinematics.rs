@@ -448,7 +448,7 @@ fn a_tube_a_hair_past_the_clearance_feels_the_bar() {
     // margin is 1e-12 of C^2 inward)
     let mut s = contact(bars(&[0.0]), ContactModel::Point, Friction::None);
     let y = C * (1.0 + 3e-13);
-    let f = forces(&mut s, &lateral(y, 0.0), &vec![0.0; DOF_PER_NODE]);
+    let f = forces(&mut s, &lateral(y, 0.0), &[0.0; DOF_PER_NODE]);
     let want = -K * (y - C);
     assert!(want < 0.0);
     assert!(
@@ -518,7 +518,7 @@ fn an_interference_fit_presses_a_centred_tube() {
         ContactModel::Point,
         Friction::None,
     );
-    let f = forces(&mut s, &lateral(0.0, 0.0), &vec![0.0; DOF_PER_NODE]);
+    let f = forces(&mut s, &lateral(0.0, 0.0), &[0.0; DOF_PER_NODE]);
     assert!(
         (f[Dof::Uy as usize] + K * C).abs() <= 1e-12 * K * C,
         "{:e} N",

@@ -124,6 +124,25 @@ pub fn single_node_stop(
     crate::contact::SupportContact::new(&single_node(), &stop)
 }
 
+/// The modal system of a unit mass free in y and z, for
+/// [`single_node_stop`]: two rigid-body modes (no stiffness, no damping),
+/// mode 0 moving `uy` (the stop's normal), mode 1 `uz` (along the stop),
+/// and the two load scalars the modal forces. The rubbing-mass problems
+/// (Antunes et al.; HWD05 Sect. 2.1) run on it.
+pub fn rigid_mass_on_a_stop() -> crate::integrator::ModalSystem {
+    // contact DOFs ux, uy, uz, rx, sy, sz; two modes per DOF row
+    let mut shapes = vec![0.0; 12];
+    shapes[2] = 1.0; // uy, mode 0
+    shapes[2 * 2 + 1] = 1.0; // uz, mode 1
+    crate::integrator::ModalSystem {
+        omega: vec![0.0, 0.0],
+        zeta: vec![0.0, 0.0],
+        contact_shapes: shapes,
+        n_contact_dofs: 6,
+        load_patterns: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+    }
+}
+
 /// A support at `node` with the given geometry and model, K = 1e6 N/m, no
 /// impact damping, velocity-limited friction mu = 0.1, V0 = 1 mm/s.
 pub fn support(node: usize, geometry: SupportGeometry, model: ContactModel) -> Support {

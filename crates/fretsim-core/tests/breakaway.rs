@@ -10,7 +10,7 @@
 //! answer.
 
 use fretsim_core::case::Friction;
-use fretsim_core::integrator::{Integrator, ModalSystem};
+use fretsim_core::integrator::Integrator;
 
 const K: f64 = 1.0e7; // contact stiffness, N/m
 const FN: f64 = 10.0; // normal force, N
@@ -22,16 +22,7 @@ const DT: f64 = 1e-5; // s
 /// Tangential displacement (m) and velocity (m/s) of the mass at `times`.
 fn pulled_mass(friction: Friction, times: &[f64]) -> Vec<(f64, f64)> {
     let mut supports = vec![fretsim_core::canonical::single_node_stop(0.0, K, 0.0, friction)];
-    let mut shapes = vec![0.0; 12];
-    shapes[2] = 1.0; // uy, mode 0
-    shapes[2 * 2 + 1] = 1.0; // uz, mode 1
-    let sys = ModalSystem {
-        omega: vec![0.0, 0.0],
-        zeta: vec![0.0, 0.0],
-        contact_shapes: shapes,
-        n_contact_dofs: 6,
-        load_patterns: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
-    };
+    let sys = fretsim_core::canonical::rigid_mass_on_a_stop();
     let mut integ = Integrator::new(sys, DT, 1e-9, 100, &mut supports);
     let force = |t: f64| [FN, R * t];
     let mut st = integ.initial_state(vec![FN / K, 0.0], vec![0.0, 0.0], &force(0.0), &mut supports);

@@ -6,7 +6,7 @@
 //! rigid-body) with a single-point flat-bar contact.
 
 use fretsim_core::case::Friction;
-use fretsim_core::integrator::{Integrator, ModalSystem};
+use fretsim_core::integrator::Integrator;
 
 const K: f64 = 1.0e7; // contact stiffness, N/m
 const FN: f64 = 10.0; // normal force, N
@@ -15,18 +15,7 @@ const MU: f64 = 0.1; // friction coefficient of the reference
 /// Normal work rate (W) and friction power (W) over 4-12 s.
 fn rubbing_mass(friction: Friction, a: f64, dt: f64) -> (f64, f64) {
     let mut supports = vec![fretsim_core::canonical::single_node_stop(0.0, K, 0.0, friction)];
-    // contact DOFs ux, uy, uz, rx, sy, sz; mode 0 moves uy, mode 1 moves uz
-    let mut shapes = vec![0.0; 12];
-    shapes[2] = 1.0; // uy, mode 0
-    shapes[2 * 2 + 1] = 1.0; // uz, mode 1
-    let sys = ModalSystem {
-        omega: vec![0.0, 0.0],
-        zeta: vec![0.0, 0.0],
-        contact_shapes: shapes,
-        n_contact_dofs: 6,
-        // the load scalars are the two modal forces
-        load_patterns: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
-    };
+    let sys = fretsim_core::canonical::rigid_mass_on_a_stop();
     let mut integ = Integrator::new(sys, dt, 1e-9, 100, &mut supports);
     let force = |t: f64| [FN, -a * (2.0 * std::f64::consts::PI * t).sin()];
     let mut st = integ.initial_state(vec![FN / K, 0.0], vec![0.0, 0.0], &force(0.0), &mut supports);

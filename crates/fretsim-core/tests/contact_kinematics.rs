@@ -68,6 +68,24 @@ fn lateral(y: f64, z: f64) -> Vec<f64> {
     u
 }
 
+/// `int_0^b f(x) dx` by Simpson's rule on `n` (even) intervals.
+fn simpson(mut f: impl FnMut(f64) -> f64, b: f64, n: usize) -> f64 {
+    let h = b / n as f64;
+    let sum: f64 = (0..=n)
+        .map(|i| {
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            w * f(i as f64 * h)
+        })
+        .sum();
+    sum * h / 3.0
+}
+
 /// `|a - b| <= tol * scale` for each component.
 fn assert_close(got: &[f64], want: &[f64], scale: f64, what: &str) {
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
@@ -320,22 +338,20 @@ fn contact_spring_energy_is_the_work_against_the_contact_force() {
             }
             u
         };
-        let (d_end, panels) = (3.0 * C, 300);
-        let h = d_end / panels as f64;
-        let mut work = 0.0;
-        for p in 0..panels {
-            for (x, wt) in [(0.0, 1.0), (0.5, 4.0), (1.0, 1.0)] {
-                let d = (p as f64 + x) * h;
+        let d_end = 3.0 * C;
+        // the power of the force along the path, f . du/dd, integrated
+        let work = -simpson(
+            |d| {
                 let f = forces(&mut s, &at(d), &vec![0.0; nd]);
-                // power of the force along the path: f . du/dd
-                let p_d: f64 = (0..nodes)
+                (0..nodes)
                     .map(|k| {
                         f[k * DOF_PER_NODE + Dof::Uy as usize] * n[0] + f[k * DOF_PER_NODE + Dof::Uz as usize] * n[1]
                     })
-                    .sum();
-                work -= wt * h / 6.0 * p_d;
-            }
-        }
+                    .sum()
+            },
+            d_end,
+            600,
+        );
         forces(&mut s, &at(d_end), &vec![0.0; nd]);
         let stored = s.outputs()[0].energy_j;
         let want = 0.5 * stiffness * (2.0 * C).powi(2);
@@ -412,25 +428,9 @@ fn a_tube_inside_the_clearance_at_its_nodes_still_touches_between_them() {
     u[DOF_PER_NODE + Dof::Sy as usize] = theta;
     let f = forces(&mut s, &u, &vec![0.0; nd]);
     let fy: f64 = (0..3).map(|k| f[k * DOF_PER_NODE + Dof::Uy as usize]).sum();
-    // Simpson's rule over the tip-side half of the support
-    let n = 20_000;
-    let h = xi_edge / n as f64;
+    // over the tip-side half of the support
     let pen = |xi: f64| (le * theta * h2(xi) - C).max(0.0);
-    let integral: f64 = (0..=n)
-        .map(|i| {
-            let w = if i == 0 || i == n {
-                1.0
-            } else if i % 2 == 1 {
-                4.0
-            } else {
-                2.0
-            };
-            w * pen(i as f64 * h)
-        })
-        .sum::<f64>()
-        * h
-        / 3.0
-        * le;
+    let integral = simpson(pen, xi_edge, 20_000) * le;
     let want = -KG * integral;
     assert!(want < 0.0, "the set-up penetrates: {want:e}");
     assert!(
@@ -479,24 +479,8 @@ fn a_tube_near_the_clearance_bulging_toward_the_bar_touches_it() {
     u[DOF_PER_NODE + Dof::Sy as usize] = theta;
     let f = forces(&mut s, &u, &vec![0.0; nd]);
     let fy: f64 = (0..3).map(|k| f[k * DOF_PER_NODE + Dof::Uy as usize]).sum();
-    let n = 20_000;
-    let h = xi_edge / n as f64;
     let pen = |xi: f64| (0.9 * C + le * theta * h2(xi) - C).max(0.0);
-    let simpson: f64 = (0..=n)
-        .map(|i| {
-            let w = if i == 0 || i == n {
-                1.0
-            } else if i % 2 == 1 {
-                4.0
-            } else {
-                2.0
-            };
-            w * pen(i as f64 * h)
-        })
-        .sum::<f64>()
-        * h
-        / 3.0;
-    let want = -KG * simpson * le;
+    let want = -KG * simpson(pen, xi_edge, 20_000) * le;
     assert!(want < 0.0, "the set-up penetrates: {want:e}");
     // (the kink where the penetration starts costs Simpson's rule some
     // accuracy: 1e-6 relative at 20,000 intervals)

@@ -831,33 +831,35 @@ mod tests {
         }
     }
 
+    /// A random coupling `A = 2e-3 R R^T` of `n` force components (`R`
+    /// `n x (n + 1)` from `rnd`): symmetric positive definite, like
+    /// `(2/dt) P G P^T`.
+    fn random_coupling(rnd: &mut impl FnMut() -> f64, n: usize) -> Vec<f64> {
+        let rows: Vec<f64> = (0..n * (n + 1)).map(|_| rnd()).collect();
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] = 2e-3
+                    * (0..n + 1)
+                        .map(|k| rows[i * (n + 1) + k] * rows[j * (n + 1) + k])
+                        .sum::<f64>();
+            }
+        }
+        a
+    }
+
     #[test]
     fn the_angle_newton_of_sliding_contacts_is_the_general_solution() {
         // random couplings of 2-4 contacts (A = P G P^T-like, SPD), free
         // velocities large enough that some or all slide; whenever the
         // angle Newton accepts, its forces are those of the active-set
         // solver, and every contact dissipates
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = crate::contact::test_uniform(0x2545_f491_4f6c_dd1du64);
         let mut accepted = 0;
         for case in 0..400 {
             let m = 2 + case % 3;
             let n = 2 * m;
-            let rows: Vec<f64> = (0..n * (n + 1)).map(|_| rnd()).collect();
-            let mut a = vec![0.0; n * n];
-            for i in 0..n {
-                for j in 0..n {
-                    a[i * n + j] = 2e-3
-                        * (0..n + 1)
-                            .map(|k| rows[i * (n + 1) + k] * rows[j * (n + 1) + k])
-                            .sum::<f64>();
-                }
-            }
+            let a = random_coupling(&mut rnd, n);
             let scale = if case % 2 == 0 { 1e-3 } else { 2e-4 };
             let b: Vec<f64> = (0..n).map(|_| scale * rnd()).collect();
             let r: Vec<f64> = (0..m).map(|_| 0.05 + 0.1 * (rnd() + 0.5)).collect();
@@ -900,27 +902,12 @@ mod tests {
         // and gives the general solver's velocities; warm-started with
         // every set flipped it refuses, or (when the flipped sets happen to
         // be right too) still gives them.
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = crate::contact::test_uniform(0x9e37_79b9_7f4a_7c15u64);
         let (mut mixed, mut accepted) = (0, 0);
         for case in 0..400 {
             let m = 2 + case % 3;
             let n = 2 * m;
-            let rows: Vec<f64> = (0..n * (n + 1)).map(|_| rnd()).collect();
-            let mut a = vec![0.0; n * n];
-            for i in 0..n {
-                for j in 0..n {
-                    a[i * n + j] = 2e-3
-                        * (0..n + 1)
-                            .map(|k| rows[i * (n + 1) + k] * rows[j * (n + 1) + k])
-                            .sum::<f64>();
-                }
-            }
+            let a = random_coupling(&mut rnd, n);
             let b: Vec<f64> = (0..n).map(|_| 3e-4 * rnd()).collect();
             let r: Vec<f64> = (0..m).map(|_| 0.05 + 0.1 * (rnd() + 0.5)).collect();
             let mut xg = vec![0.0; n];

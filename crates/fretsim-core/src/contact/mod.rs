@@ -895,6 +895,18 @@ impl SupportContact {
     }
 }
 
+/// Test data of the contact kernels: uniform numbers in [-0.5, 0.5) from
+/// a xorshift generator seeded with `seed` (reproducible, no dependency).
+#[cfg(test)]
+fn test_uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
 #[inline]
 fn norm2(x: [f64; 2]) -> f64 {
     (x[0] * x[0] + x[1] * x[1]).sqrt()

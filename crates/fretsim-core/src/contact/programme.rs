@@ -120,13 +120,7 @@ mod tests {
     #[test]
     fn per_plane_products_equal_the_full_ones() {
         const H: usize = 6;
-        let mut seed = 0x853c_49e6_748f_ea9bu64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = super::super::test_uniform(0x853c_49e6_748f_ea9bu64);
         // symmetric blocks B B^T, 1e-9 m/N
         let mut block = || {
             let m: Vec<f64> = (0..H * H).map(|_| rnd()).collect();

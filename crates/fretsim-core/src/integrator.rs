@@ -1050,6 +1050,16 @@ fn evaluate_at(
     (dn, fnrm)
 }
 
+/// Whether every support is surely free at the contact-free prediction
+/// `u_star` ([`SupportContact::free_flight`], which also clears their
+/// outputs as an evaluation would).
+fn free_flight(p: &PseudoForce<'_>, u_star: &[f64], supports: &mut [SupportContact]) -> bool {
+    supports
+        .iter_mut()
+        .enumerate()
+        .all(|(k, s)| s.free_flight(&u_star[p.offsets[k]..p.offsets[k + 1]]))
+}
+
 /// Aitken-relaxed fixed-point iteration `f <- f + w R(f)`, `R = F(f) - f`,
 /// the relaxation `w` updated from the last two residuals
 /// (`w_k+1 = -w_k R_k . (R_k+1 - R_k) / |R_k+1 - R_k|^2`): the first fallback
@@ -1226,6 +1236,27 @@ fn pseudo_force(
     supports: &mut [SupportContact],
 ) -> Solve {
     let two_dt = p.two_dt;
+    if f_c.iter().all(|&x| x == 0.0) && free_flight(&p, u_star, supports) {
+        // free flight: no force at the start of the step (so a first
+        // iterate of zero, G f = 0) and none at the prediction: the general
+        // path's single evaluation, to the bit, without the products by G
+        for &a in p.active {
+            v_c[a] = two_dt * (u_star[a] - u_c[a]) - v_c[a];
+            u_c[a] = u_star[a];
+        }
+        f_last.iter_mut().for_each(|x| *x = 0.0);
+        for (k, s) in supports.iter_mut().enumerate() {
+            s.commit(&u_c[p.offsets[k]..p.offsets[k + 1]]);
+        }
+        return Solve {
+            iters: 1,
+            newton: 0,
+            converged: true,
+            worst_support: 0,
+            work: 0.0,
+            contraction: f64::NAN,
+        };
+    }
     for &a in p.active {
         // formed once per step from the Newmark relation; the difference
         // u* - u_n is taken outside the loop so that the iterates (and

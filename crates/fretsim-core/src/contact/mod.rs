@@ -444,14 +444,7 @@ impl SupportContact {
     pub fn evaluate(&mut self, u: &[f64], v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
         let nd = self.n_dofs();
         f[..nd].iter_mut().for_each(|x| *x = 0.0);
-        // a slot counts only with a positive normal force: clearing that (and
-        // the stored energy, summed over all slots) resets it
-        for o in &mut self.outputs {
-            o.normal_n = 0.0;
-            o.energy_j = 0.0;
-        }
-        self.candidates.clear();
-        if self.surely_free(u) {
+        if self.free_flight(u) {
             return;
         }
         let n_surf = n_surfaces(&self.geometry);
@@ -563,6 +556,21 @@ impl SupportContact {
     /// `n . w(xi) <= max |P_k|` for any unit normal `n`: the bound of
     /// [`SupportContact::width_normal`], for every surface at once. (A NaN
     /// never passes, so that it reaches the checks.)
+    /// Clear this support's contact outputs and report whether the contact
+    /// DOFs `u` are surely in free flight ([`SupportContact::surely_free`]):
+    /// then the forces of [`SupportContact::evaluate`] are zero, and this
+    /// is all it does. The integrator's free-flight step calls it alone.
+    pub(crate) fn free_flight(&mut self, u: &[f64]) -> bool {
+        // a slot counts only with a positive normal force: clearing that (and
+        // the stored energy, summed over all slots) resets it
+        for o in &mut self.outputs {
+            o.normal_n = 0.0;
+            o.energy_j = 0.0;
+        }
+        self.candidates.clear();
+        self.surely_free(u)
+    }
+
     fn surely_free(&self, u: &[f64]) -> bool {
         let c = self.min_clearance_m;
         if c.is_nan() || c < 0.0 {

@@ -546,16 +546,6 @@ impl SupportContact {
         }
     }
 
-    /// No surface can touch the tube at the displacements `u`: the lateral
-    /// displacement of the tube's axis is within the smallest clearance all
-    /// over the support. At the PCN for the point model; for the finite
-    /// width, over each side's element, whose lateral displacement is a
-    /// cubic Bezier curve in the `(y, z)` plane lying in the convex hull of
-    /// its control points `w0`, `w0 + le/3 s0`, `w1 - le/3 s1`, `w1`
-    /// (`w` the nodes' lateral displacements, `s` their slopes), so that
-    /// `n . w(xi) <= max |P_k|` for any unit normal `n`: the bound of
-    /// [`SupportContact::width_normal`], for every surface at once. (A NaN
-    /// never passes, so that it reaches the checks.)
     /// Clear this support's contact outputs and report whether the contact
     /// DOFs `u` are surely in free flight ([`SupportContact::surely_free`]):
     /// then the forces of [`SupportContact::evaluate`] are zero, and this
@@ -571,6 +561,16 @@ impl SupportContact {
         self.surely_free(u)
     }
 
+    /// No surface can touch the tube at the displacements `u`: the lateral
+    /// displacement of the tube's axis is within the smallest clearance all
+    /// over the support. At the PCN for the point model; for the finite
+    /// width, over each side's element, whose lateral displacement is a
+    /// cubic Bezier curve in the `(y, z)` plane lying in the convex hull of
+    /// its control points `w0`, `w0 + le/3 s0`, `w1 - le/3 s1`, `w1`
+    /// (`w` the nodes' lateral displacements, `s` their slopes), so that
+    /// `n . w(xi) <= max |P_k|` for any unit normal `n`: the bound of
+    /// [`SupportContact::width_normal`], for every surface at once. (A NaN
+    /// never passes, so that it reaches the checks.)
     fn surely_free(&self, u: &[f64]) -> bool {
         let c = self.min_clearance_m;
         if c.is_nan() || c < 0.0 {

@@ -810,6 +810,44 @@ pub fn apply_clearance_ratios(case: &mut Case, d_rsi_m: &[f64]) -> Result<(), Si
     Ok(())
 }
 
+/// The warning for a support that the accuracy rule took as pressed by
+/// its static load ([`timestep::PressedSupport`]) when a surface's contact
+/// ratio over the analysed record (`contact_ratio`, per surface) says
+/// otherwise: a pressed surface out of contact at some step, or a clear one
+/// touched; `fine_dt_s` is the step that would resolve its impacts.
+/// `None` when the run bore the classification out.
+pub fn pressed_contact_opened(
+    p: &timestep::PressedSupport,
+    name: &str,
+    contact_ratio: &[f64],
+    fine_dt_s: f64,
+) -> Option<String> {
+    let mut wrong = Vec::new();
+    for (k, (&pressed, &ratio)) in p.pressed.iter().zip(contact_ratio).enumerate() {
+        if pressed && ratio < 1.0 {
+            wrong.push(format!(
+                "surface {k} pressed but in contact {:.4} % of the time",
+                100.0 * ratio
+            ));
+        } else if !pressed && ratio > 0.0 {
+            wrong.push(format!(
+                "surface {k} clear but touched {:.4} % of the time",
+                100.0 * ratio
+            ));
+        }
+    }
+    if wrong.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "support {name:?} was taken as pressed by its static load (margin {:.1} sigma of the support-inactive response), so the accuracy rule took {} steps per contact time scale instead of {}; but {}: contacts opened or closed at half the steps an impact needs; rerun with solver.dt_s = {fine_dt_s:.4e} s, or check with fretsim converge",
+        p.margin_sigma,
+        timestep::STEPS_PER_PRESSED_CONTACT,
+        timestep::STEPS_PER_CONTACT,
+        wrong.join(", ")
+    ))
+}
+
 /// Resolve the clearances given in units of `d_rsi` to metres: runs the
 /// linear support-inactive tube under the case's forcing ([`prepare`],
 /// [`forcing_records`], [`linear_run`]) when some clearance needs it, and
@@ -1470,6 +1508,26 @@ fn summarise(
                 "passivity: friction at support {:?} did net work on the tube: friction power {:.3e} W against an input power of {:.3e} W",
                 s.name, s.total.friction_power_w, input_w
             ));
+        }
+    }
+    // a support the time step took as pressed whose contact opened after
+    // all (its contacts then had half the steps an impact needs)
+    if prep.time_step.rule == "accuracy" {
+        for p in &prep.time_step.pressed {
+            let name = &supports[p.support].name;
+            let ratios: Vec<f64> = supports[p.support].bars.iter().map(|b| b.total.contact_ratio).collect();
+            // the step with this support's contacts at the full steps
+            let tag = format!("support {name:?},");
+            let fine = prep
+                .time_step
+                .scales
+                .iter()
+                .filter(|t| t.kind == timestep::ScaleKind::Contact && t.what.starts_with(&tag))
+                .map(|t| t.time_scale_s / timestep::STEPS_PER_CONTACT)
+                .fold(prep.dt_s, f64::min);
+            if let Some(w) = pressed_contact_opened(p, name, &ratios, fine) {
+                warnings.push(w);
+            }
         }
     }
     // forcing that the user asked for but that has no fluctuating part

@@ -36,6 +36,25 @@
 //!    and of the support-inactive turbulence response variance there
 //!    (single-mode estimate `phi_i^2 g_i^2 S_F(f_i) pi f_i / (4 zeta_i
 //!    omega_i^4)` with g_i the modal participation of the forced span).
+//!
+//!    At a support that the static load keeps **pressed** the contact never
+//!    opens, so it has no duration to resolve: it is a mode of the pressed
+//!    tube, of period `2 T_c`, and takes the response rule's
+//!    [`STEPS_PER_PERIOD`] steps per period, [`STEPS_PER_PRESSED_CONTACT`]
+//!    per `T_c`. A support counts as pressed when, under the support-inactive
+//!    response at its node (the static deflection `u_s` and the standard
+//!    deviations `sigma_y`, `sigma_z` of the turbulence response, from the
+//!    modes: [`support_inactive_estimate`]), every surface is either pressed,
+//!    `n . u_s - C >= m sigma_n`, or clear, `C - n . u_s >= m sigma_n`,
+//!    and one at least is pressed, with `sigma_n^2 = n_y^2 sigma_y^2 +
+//!    n_z^2 sigma_z^2` (lift and drag are uncorrelated, the planes
+//!    uncoupled) and the margin `m` = [`PRESSED_MARGIN_SIGMA`]. A clearance
+//!    in units of `d_rsi` is taken against the estimate
+//!    `d_rsi^2 = |u_s|^2 + sigma_y^2 + sigma_z^2`, so that the step does not
+//!    depend on the record. A run whose pressed contact opens after all is reported
+//!    (a warning in summary.json). Supports with the spring-damper friction
+//!    law, or HWD05's edge switch, keep [`STEPS_PER_CONTACT`] (the first
+//!    measurably biased at the coarser step, the second not checked).
 //! 3. **Forcing**: an explicit `excitation.max_frequency_hz` is kept below
 //!    the Nyquist frequency, [`STEPS_PER_FORCING_PERIOD`] steps per period
 //!    of that frequency; a measured history is stepped no coarser than its
@@ -50,7 +69,7 @@ use std::f64::consts::PI;
 
 use serde::Serialize;
 
-use crate::case::{Case, ContactModel, EdgeContact, ForcingSource, Friction, Spectrum};
+use crate::case::{Case, ContactModel, EdgeContact, ForcingSource, Friction, Spectrum, SupportGeometry};
 use crate::modal::{ModalBasis, Plane};
 use crate::tube::{dof_index, Dof};
 
@@ -58,6 +77,13 @@ use crate::tube::{dof_index, Dof};
 pub const STEPS_PER_CONTACT: f64 = 10.0;
 /// Steps per period of the highest mode the support response needs.
 pub const STEPS_PER_PERIOD: f64 = 10.0;
+/// Steps per contact time scale `T_c` at a support the static load keeps
+/// pressed: [`STEPS_PER_PERIOD`] per period `2 T_c` of the contact mode.
+pub const STEPS_PER_PRESSED_CONTACT: f64 = 5.0;
+/// Margin, in standard deviations of the support-inactive response along a
+/// surface's normal, by which the static deflection must pass the surface's
+/// clearance for it to count as pressed (or stay short of it, clear).
+pub const PRESSED_MARGIN_SIGMA: f64 = 4.0;
 /// Share of the support response (static flexibility and turbulence
 /// variance) that the modes up to the response frequency must carry.
 pub const RESPONSE_SHARE: f64 = 0.99;
@@ -148,6 +174,141 @@ impl TimeScale {
     }
 }
 
+/// A support that the static load keeps pressed on some of its surfaces
+/// and clear of the others (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PressedSupport {
+    /// Index of the support in the case.
+    pub support: usize,
+    /// Per surface (bars in order, or the hole): pressed (`true`) or clear.
+    pub pressed: Vec<bool>,
+    /// The smallest margin of the surfaces, in standard deviations.
+    pub margin_sigma: f64,
+}
+
+/// The support-inactive response at a node, estimated from the modes: the
+/// static deflection under the static drag, `u_s = F_s sum_i phi_i g_i /
+/// omega_i^2` over the drag plane's modes (`g_i` the participation of a
+/// unit line load over the forced span), and the variance of the
+/// turbulence response, `sum_i phi_i^2 g_i^2 S_F(f_i) pi f_i / (4 zeta_i
+/// omega_i^4)` per plane (each mode's white-noise response). Returns
+/// `([u_y, u_z], [var_y, var_z])` (m, m^2); `None` for a measured history,
+/// whose statistics are its own.
+pub fn support_inactive_estimate(
+    case: &Case,
+    basis: &ModalBasis,
+    g_lift: &[f64],
+    g_drag: &[f64],
+    zeta: &[f64],
+    node: usize,
+) -> Option<([f64; 2], [f64; 2])> {
+    let ForcingSource::Turbulence {
+        static_drag_n_per_m, ..
+    } = &case.excitation.source
+    else {
+        return None;
+    };
+    let (omega, py, pz) = node_entries(basis, node);
+    let mut mean = [0.0; 2];
+    let mut var = [0.0; 2];
+    for i in 0..basis.n_modes() {
+        let w = omega[i];
+        let (k, phi, g) = match basis.planes[i] {
+            Plane::Y => (0, py[i], g_lift[i]),
+            Plane::Z => (1, pz[i], g_drag[i]),
+            _ => continue,
+        };
+        if w.is_nan() || w <= 0.0 {
+            continue;
+        }
+        if k == 1 {
+            mean[1] += static_drag_n_per_m * phi * g / (w * w);
+        }
+        let plane = if k == 0 { Plane::Y } else { Plane::Z };
+        if let (Some(sp), true) = (spectrum_of(case, plane), zeta[i] > 0.0) {
+            let f = basis.frequencies_hz[i];
+            var[k] += phi * phi * g * g * sp.psd(f, &case.excitation.flow) * PI * f / (4.0 * zeta[i] * w.powi(4));
+        }
+    }
+    Some((mean, var))
+}
+
+/// The supports that the static load keeps pressed (module docs), from
+/// [`support_inactive_estimate`].
+pub fn pressed_supports(
+    case: &Case,
+    basis: &ModalBasis,
+    g_lift: &[f64],
+    g_drag: &[f64],
+    zeta: &[f64],
+) -> Vec<PressedSupport> {
+    let mut out = Vec::new();
+    for (i, s) in case.supports.iter().enumerate() {
+        // (measured, docs/results.md: with the spring-damper law the
+        // r.m.s. force of the pressed tube moves by 1.4 % at the coarser
+        // step, 1.8 standard errors, and the force solve needs twice the
+        // iterations; HWD05's edge switch was not checked)
+        let proven = !matches!(s.friction, Friction::SpringDamper { .. })
+            && !matches!(
+                s.model,
+                ContactModel::FiniteWidth {
+                    edge_contact: EdgeContact::Hwd05,
+                    ..
+                }
+            );
+        if !proven {
+            continue;
+        }
+        let Some((mean, var)) = support_inactive_estimate(case, basis, g_lift, g_drag, zeta, s.node) else {
+            continue;
+        };
+        let d_rsi = (mean[0] * mean[0] + mean[1] * mean[1] + var[0] + var[1]).sqrt();
+        let clearances = s.geometry.clearance_m();
+        let clearance = |k: usize| match s.clearance_over_d_rsi.get(k).copied().flatten() {
+            Some(x) => x * d_rsi,
+            None => clearances[k],
+        };
+        // (normal, clearance) of each surface; a hole's normal along the
+        // static deflection
+        let surfaces: Vec<([f64; 2], f64)> = match &s.geometry {
+            SupportGeometry::Bars(bars) => bars
+                .iter()
+                .enumerate()
+                .map(|(k, b)| ([b.normal_angle_rad.cos(), b.normal_angle_rad.sin()], clearance(k)))
+                .collect(),
+            SupportGeometry::DrilledHole { .. } => {
+                let r = mean[0].hypot(mean[1]);
+                if r.is_nan() || r <= 0.0 {
+                    continue;
+                }
+                vec![([mean[0] / r, mean[1] / r], clearance(0))]
+            }
+        };
+        let mut pressed = Vec::with_capacity(surfaces.len());
+        let mut margin = f64::INFINITY;
+        for (n, c) in surfaces {
+            let reach = n[0] * mean[0] + n[1] * mean[1] - c;
+            let sigma = (n[0] * n[0] * var[0] + n[1] * n[1] * var[1]).sqrt();
+            let m = reach.abs() / sigma;
+            // (a NaN fails both)
+            if !(m >= PRESSED_MARGIN_SIGMA && reach.is_finite()) {
+                margin = f64::NAN;
+                break;
+            }
+            margin = margin.min(m);
+            pressed.push(reach > 0.0);
+        }
+        if !margin.is_nan() && pressed.iter().any(|&p| p) {
+            out.push(PressedSupport {
+                support: i,
+                pressed,
+                margin_sigma: margin,
+            });
+        }
+    }
+    out
+}
+
 /// The chosen step and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeStepChoice {
@@ -165,6 +326,9 @@ pub struct TimeStepChoice {
     pub accuracy_limit: Option<TimeScale>,
     /// Every scale of the accuracy rule, with the paper's first.
     pub scales: Vec<TimeScale>,
+    /// The supports the static load keeps pressed, whose contact scales
+    /// take [`STEPS_PER_PRESSED_CONTACT`] steps.
+    pub pressed: Vec<PressedSupport>,
 }
 
 /// Contact duration `pi sqrt(m_eff / K_eff)` (s) of a contact of stiffness
@@ -295,19 +459,28 @@ pub fn time_scales(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f6
             }
         }
     };
-    for s in &case.supports {
+    let pressed = pressed_supports(case, basis, g_lift, g_drag, zeta);
+    for (si, s) in case.supports.iter().enumerate() {
         let (omega, py, pz) = node_entries(basis, s.node);
+        let press = pressed.iter().find(|p| p.support == si);
+        let (steps, note) = match press {
+            Some(p) => (
+                STEPS_PER_PRESSED_CONTACT,
+                format!(", pressed by the static load (margin {:.1} sigma)", p.margin_sigma),
+            ),
+            None => (STEPS_PER_CONTACT, String::new()),
+        };
         for (dir, phi) in [("y", &py), ("z", &pz)] {
             for (name, k) in contact_stiffnesses(s) {
                 if let Some((t, m_eff)) = contact_duration(&omega, phi, k) {
                     scales.push(TimeScale {
                         kind: ScaleKind::Contact,
                         what: format!(
-                            "support {:?}, {name} = {k:.4e} N/m, m_eff = {m_eff:.4e} kg in {dir}",
+                            "support {:?}, {name} = {k:.4e} N/m, m_eff = {m_eff:.4e} kg in {dir}{note}",
                             s.name
                         ),
                         time_scale_s: t,
-                        steps: STEPS_PER_CONTACT,
+                        steps,
                     });
                 }
             }
@@ -392,6 +565,7 @@ pub fn time_scales(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f6
 /// its `solver.dt_rule` (module docs).
 pub fn choose(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f64], zeta: &[f64]) -> TimeStepChoice {
     let scales = time_scales(case, basis, g_lift, g_drag, zeta);
+    let pressed = pressed_supports(case, basis, g_lift, g_drag, zeta);
     let paper = scales.iter().find(|s| s.kind == ScaleKind::HighestMode).cloned();
     let dt_paper_s = paper.as_ref().map_or(f64::INFINITY, TimeScale::dt_s);
     let accuracy = scales
@@ -415,6 +589,7 @@ pub fn choose(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f64], z
         dt_accuracy_s,
         accuracy_limit: accuracy,
         scales,
+        pressed,
     }
 }
 

@@ -7,9 +7,13 @@
 use std::f64::consts::PI;
 
 use fretsim_core::canonical::{self, HWD05_CANTILEVER_SUPPORT_NODE as TIP};
-use fretsim_core::case::{Case, ContactModel, EdgeContact, Friction};
+use fretsim_core::case::{Bar, Case, ContactModel, EdgeContact, ForcingSource, Friction, SupportGeometry};
+use fretsim_core::modal;
 use fretsim_core::simulation::{self, NoObserver, RunOptions};
-use fretsim_core::timestep::{DtRule, ScaleKind, STEPS_PER_CONTACT, STEPS_PER_HIGHEST_PERIOD};
+use fretsim_core::timestep::{
+    self, DtRule, PressedSupport, ScaleKind, PRESSED_MARGIN_SIGMA, STEPS_PER_CONTACT, STEPS_PER_HIGHEST_PERIOD,
+    STEPS_PER_PRESSED_CONTACT,
+};
 use fretsim_core::tube::{dof_index, Dof};
 
 /// The cantilever with a flat-bar pair (normals +-y) at the tip, point
@@ -208,4 +212,169 @@ fn zero_turbulence_and_huge_static_deflection_are_reported() {
         "{:?}",
         r.warnings
     );
+}
+
+/// The HWD05 cantilever in its rhomboid lattice (bar normals at 30, 150,
+/// 210 and 330 deg), FBFM, pressed by the static drag of Cd = 1 (0.5 rho
+/// U^2 D) along +z, every clearance `clearance_m`.
+fn pressed_lattice(clearance_m: f64, seed: u64) -> Case {
+    let bars = [30.0f64, 150.0, 210.0, 330.0]
+        .iter()
+        .map(|a| Bar {
+            normal_angle_rad: a.to_radians(),
+            clearance_m,
+        })
+        .collect();
+    let mut s = canonical::support(
+        TIP,
+        SupportGeometry::Bars(bars),
+        ContactModel::FiniteWidth {
+            width_m: 0.015,
+            gap_stiffness_n_per_m2: 2e8,
+            edge_contact: EdgeContact::Distributed,
+        },
+    );
+    s.friction = Friction::ForceBalance {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        v0_m_per_s: 1e-4,
+    };
+    let mut c = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![s], 12, 2.0, seed);
+    let f = c.excitation.flow;
+    if let ForcingSource::Turbulence {
+        static_drag_n_per_m, ..
+    } = &mut c.excitation.source
+    {
+        *static_drag_n_per_m = 0.5 * f.density_kg_per_m3 * f.velocity_m_per_s.powi(2) * f.diameter_m;
+    }
+    c.solver.dt_rule = DtRule::Accuracy;
+    c.solver.transient_s = 0.5;
+    c
+}
+
+/// The support-inactive estimate of the accuracy rule at the tip support:
+/// the static deflection under the static drag q is the cantilever's closed
+/// form `q x^2 (6 L^2 - 4 L x + x^2) / (24 EI)` (within 0.5 %: 12 modes
+/// per plane truncate a static deflection that converges as n^-4), and the
+/// standard deviations of the turbulence response (each mode's white-noise
+/// response, no cross terms) agree with the linear support-inactive runs
+/// within 15 %: the r.m.s. over four 20-s records, whose variance scatters
+/// by about 1 / sqrt(B T) = 15 % (B = 2 zeta f_1 = 0.6 Hz the first mode's
+/// bandwidth, T the 78 s analysed in all), so their sigma by 7 %; the
+/// estimate itself ignores the spectrum's slope over each resonance and the
+/// modes' correlation, a few per cent at 1 % damping.
+#[test]
+fn the_support_inactive_estimate_matches_the_closed_form_and_the_records() {
+    let mut case = pressed_lattice(1e-5, 3);
+    case.solver.duration_s = 20.0;
+    let prep = simulation::prepare(&case).unwrap();
+    let b = &prep.basis;
+    let span = case.excitation.span_m;
+    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
+    let (g_lift, g_drag) = (g(Dof::Uy), g(Dof::Uz));
+    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g_lift, &g_drag, &prep.zeta, TIP).unwrap();
+    let ForcingSource::Turbulence {
+        static_drag_n_per_m: q, ..
+    } = case.excitation.source
+    else {
+        unreachable!()
+    };
+    let tube = &case.tube;
+    let l = tube.length_m();
+    let x = tube.node_x_m[TIP];
+    let ei = tube.youngs_modulus_pa * tube.section.second_moment_m4;
+    let closed = q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * ei);
+    assert!(mean[0] == 0.0, "no static lift: {mean:?}");
+    assert!(
+        (mean[1] - closed).abs() < 5e-3 * closed,
+        "static deflection {} vs closed form {closed}",
+        mean[1]
+    );
+    let mut sums = [0.0; 2];
+    let seeds = [3, 4, 5, 6];
+    for seed in seeds {
+        case.seed = seed;
+        let forcing = simulation::forcing_records(&case, &prep).unwrap();
+        let lin = simulation::linear_run(&case, &prep, &forcing);
+        let std = &lin.std_displacement_m[0];
+        sums[0] += std.y * std.y;
+        sums[1] += std.z * std.z;
+    }
+    for (k, dir) in [(0, "y"), (1, "z")] {
+        let (est, got) = (var[k].sqrt(), (sums[k] / seeds.len() as f64).sqrt());
+        assert!(
+            (est - got).abs() < 0.15 * got,
+            "sigma_{dir}: estimate {est:e} m, records {got:e} m"
+        );
+    }
+}
+
+/// Pressed into the V of the lattice by its static drag: the two bars the
+/// drag points at (normals 30 and 150 deg, +z components) are pressed with
+/// a margin of the static reach `n . u_s - C` over the turbulence sigma
+/// along the normal, the other two clear; the contact scales take
+/// STEPS_PER_PRESSED_CONTACT steps, so the step is twice the impacting
+/// rule's, and the run bears the classification out (pressed bars in
+/// contact at every analysed step, clear bars never: no warning). With
+/// every clearance just past the static reach, the support is not pressed
+/// and the contact scales keep STEPS_PER_CONTACT.
+#[test]
+fn a_tube_pressed_into_the_lattice_by_its_static_drag_takes_half_the_contact_steps() {
+    let case = pressed_lattice(2e-6, 1);
+    let prep = simulation::prepare(&case).unwrap();
+    let ts = &prep.time_step;
+    assert_eq!(ts.pressed.len(), 1, "{:?}", ts.pressed);
+    let p = &ts.pressed[0];
+    assert_eq!(p.pressed, vec![true, true, false, false]);
+    assert!(p.margin_sigma >= PRESSED_MARGIN_SIGMA, "{p:?}");
+    let lim = ts.limit.as_ref().unwrap();
+    assert_eq!(lim.kind, ScaleKind::Contact);
+    assert_eq!(lim.steps, STEPS_PER_PRESSED_CONTACT);
+    assert!(lim.what.contains("pressed by the static load"), "{}", lim.what);
+    assert!((prep.dt_s - lim.time_scale_s / STEPS_PER_PRESSED_CONTACT).abs() < 1e-12 * prep.dt_s);
+    let r = simulation::run(&case, RunOptions::default(), &mut NoObserver).unwrap();
+    let ratios: Vec<f64> = r.supports[0].bars.iter().map(|b| b.total.contact_ratio).collect();
+    assert_eq!(ratios, vec![1.0, 1.0, 0.0, 0.0]);
+    assert!(r.warnings.iter().all(|w| !w.contains("pressed")), "{:?}", r.warnings);
+    assert_eq!(r.solver.capped_steps, 0);
+
+    // the spring-damper law keeps the impacting rule's steps (its r.m.s.
+    // force moved at the coarser step)
+    let mut sdfm = case.clone();
+    sdfm.supports[0].friction = Friction::SpringDamper {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        stiffness_n_per_m: 1e5,
+        damping_n_s_per_m: 0.0,
+    };
+    let prep = simulation::prepare(&sdfm).unwrap();
+    assert!(prep.time_step.pressed.is_empty());
+    assert_eq!(prep.time_step.limit.as_ref().unwrap().steps, STEPS_PER_CONTACT);
+
+    // the static reach along a 30-deg normal is u_s,z / 2: a clearance
+    // beyond it leaves no bar pressed
+    let static_z = r.linear_support_inactive.mean_displacement_m[0].z;
+    let open = pressed_lattice(0.6 * static_z, 1);
+    let prep = simulation::prepare(&open).unwrap();
+    assert!(prep.time_step.pressed.is_empty(), "{:?}", prep.time_step.pressed);
+    let lim = prep.time_step.limit.as_ref().unwrap();
+    assert_eq!((lim.kind, lim.steps), (ScaleKind::Contact, STEPS_PER_CONTACT));
+}
+
+/// The run-time check of the classification: a pressed surface out of
+/// contact for part of the record, or a clear one touched, is reported with
+/// the step that resolves impacts; a run that bears it out is not.
+#[test]
+fn a_pressed_support_whose_contact_opens_is_reported() {
+    let p = PressedSupport {
+        support: 0,
+        pressed: vec![true, true, false, false],
+        margin_sigma: 4.3,
+    };
+    assert!(simulation::pressed_contact_opened(&p, "tip", &[1.0, 1.0, 0.0, 0.0], 2e-5).is_none());
+    let w = simulation::pressed_contact_opened(&p, "tip", &[1.0, 0.97, 0.0, 0.0], 2e-5).unwrap();
+    assert!(w.contains("surface 1 pressed but in contact 97.0000 %"), "{w}");
+    assert!(w.contains("solver.dt_s = 2.0000e-5 s"), "{w}");
+    let w = simulation::pressed_contact_opened(&p, "tip", &[1.0, 1.0, 0.0, 1e-4], 2e-5).unwrap();
+    assert!(w.contains("surface 3 clear but touched"), "{w}");
 }

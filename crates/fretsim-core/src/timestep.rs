@@ -52,9 +52,12 @@
 //!    in units of `d_rsi` is taken against the estimate
 //!    `d_rsi^2 = |u_s|^2 + sigma_y^2 + sigma_z^2`, so that the step does not
 //!    depend on the record. A run whose pressed contact opens after all is reported
-//!    (a warning in summary.json). Supports with the spring-damper friction
-//!    law, or HWD05's edge switch, keep [`STEPS_PER_CONTACT`] (the first
-//!    measurably biased at the coarser step, the second not checked).
+//!    (a warning in summary.json). This holds for force-balance friction
+//!    with the distributed or point contact; other supports keep
+//!    [`STEPS_PER_CONTACT`] (spring-damper friction is measurably biased at
+//!    the coarser step, and the velocity-limited law's force solve then
+//!    needs more evaluations than the steps it saves; no friction and
+//!    HWD05's edge switch were not checked).
 //! 3. **Forcing**: an explicit `excitation.max_frequency_hz` is kept below
 //!    the Nyquist frequency, [`STEPS_PER_FORCING_PERIOD`] steps per period
 //!    of that frequency; a measured history is stepped no coarser than its
@@ -244,11 +247,13 @@ pub fn pressed_supports(
 ) -> Vec<PressedSupport> {
     let mut out = Vec::new();
     for (i, s) in case.supports.iter().enumerate() {
-        // (measured, docs/results.md: with the spring-damper law the
-        // r.m.s. force of the pressed tube moves by 1.4 % at the coarser
-        // step, 1.8 standard errors, and the force solve needs twice the
-        // iterations; HWD05's edge switch was not checked)
-        let proven = !matches!(s.friction, Friction::SpringDamper { .. })
+        // force-balance friction only (measured, docs/results.md: with the
+        // spring-damper law the r.m.s. force of the pressed tube moves by
+        // 1.4 % at the coarser step, 1.8 standard errors; with either of
+        // the explicit laws the force solve needs 2.5 to 3 times the
+        // evaluations per step there, more than the steps saved; without
+        // friction, and with HWD05's edge switch, it was not checked)
+        let proven = matches!(s.friction, Friction::ForceBalance { .. })
             && !matches!(
                 s.model,
                 ContactModel::FiniteWidth {

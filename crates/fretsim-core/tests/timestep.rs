@@ -309,7 +309,8 @@ fn the_support_inactive_estimate_matches_the_closed_form_and_the_records() {
     }
 }
 
-/// Pressed into the V of the lattice by its static drag: the two bars the
+/// Pressed into the V of the lattice by its static drag (force-balance
+/// friction, the paper's law): the two bars the
 /// drag points at (normals 30 and 150 deg, +z components) are pressed with
 /// a margin of the static reach `n . u_s - C` over the turbulence sigma
 /// along the normal, the other two clear; the contact scales take
@@ -338,18 +339,28 @@ fn a_tube_pressed_into_the_lattice_by_its_static_drag_takes_half_the_contact_ste
     assert!(r.warnings.iter().all(|w| !w.contains("pressed")), "{:?}", r.warnings);
     assert_eq!(r.solver.capped_steps, 0);
 
-    // the spring-damper law keeps the impacting rule's steps (its r.m.s.
-    // force moved at the coarser step)
-    let mut sdfm = case.clone();
-    sdfm.supports[0].friction = Friction::SpringDamper {
-        mu_static: 0.1,
-        mu_dynamic: 0.1,
-        stiffness_n_per_m: 1e5,
-        damping_n_s_per_m: 0.0,
-    };
-    let prep = simulation::prepare(&sdfm).unwrap();
-    assert!(prep.time_step.pressed.is_empty());
-    assert_eq!(prep.time_step.limit.as_ref().unwrap().steps, STEPS_PER_CONTACT);
+    // the other friction laws keep the impacting rule's steps (the
+    // spring-damper law's r.m.s. force moved at the coarser step, the
+    // velocity-limited law's force solve costs more there)
+    for friction in [
+        Friction::SpringDamper {
+            mu_static: 0.1,
+            mu_dynamic: 0.1,
+            stiffness_n_per_m: 1e5,
+            damping_n_s_per_m: 0.0,
+        },
+        Friction::VelocityLimited {
+            mu: 0.1,
+            v0_m_per_s: 1e-4,
+        },
+        Friction::None,
+    ] {
+        let mut other = case.clone();
+        other.supports[0].friction = friction;
+        let prep = simulation::prepare(&other).unwrap();
+        assert!(prep.time_step.pressed.is_empty(), "{friction:?}");
+        assert_eq!(prep.time_step.limit.as_ref().unwrap().steps, STEPS_PER_CONTACT);
+    }
 
     // the static reach along a 30-deg normal is u_s,z / 2: a clearance
     // beyond it leaves no bar pressed

@@ -11,9 +11,13 @@
 //! The `pressed-*` cases are the paper's set-up of issue 7's case A:
 //! `bench-width` with the static drag of Cd = 1 pressing the tube into the
 //! V of the rhomboid lattice, every clearance 2.43e-6 m, 12 modes per
-//! plane, the default time step, 2 s, with each friction law, and the same
-//! without the static drag; their ratios to VLFM and to the case without
-//! drag are printed at the end.
+//! plane, 2 s, with each friction law, and the same without the static
+//! drag, all at the impacting rule's step (10 per contact time scale, the
+//! velocity-limited case's default), so that their ratios per step, to
+//! VLFM and to the case without drag, printed at the end, compare the
+//! force solves; and `pressed-fbfm-default-dt` at the default step, which
+//! is twice that for the pressed tube with force-balance friction, with
+//! its cost per simulated second against the case without drag.
 
 use fretsim_core::case::{Case, FlexuralCount, ForcingSource, Friction, SupportGeometry};
 use fretsim_core::simulation::{self, NoObserver, RunOptions};
@@ -65,15 +69,27 @@ fn main() {
                 },
             ),
         ];
+        // the laws compared per step at one step: the impacting rule's
+        // (the velocity-limited case's default; force-balance friction
+        // takes twice it by default where the tube is pressed)
+        let fine = simulation::prepare(&pressed(&width, laws[1].1, true))
+            .map(|p| p.dt_s)
+            .ok();
         for (law, friction) in laws {
-            cases.push((format!("pressed-{law}"), pressed(&width, friction, true)));
+            let mut c = pressed(&width, friction, true);
+            c.solver.dt_s = fine;
+            cases.push((format!("pressed-{law}"), c));
         }
+        let mut c = pressed(&width, width.supports[0].friction, false);
+        c.solver.dt_s = fine;
+        cases.push(("pressed-fbfm-no-drag".into(), c));
         cases.push((
-            "pressed-fbfm-no-drag".into(),
-            pressed(&width, width.supports[0].friction, false),
+            "pressed-fbfm-default-dt".into(),
+            pressed(&width, width.supports[0].friction, true),
         ));
     }
     let mut medians = std::collections::BTreeMap::new();
+    let mut per_sim_s = std::collections::BTreeMap::new();
     for (name, case) in &cases {
         if !filter.is_empty() && !filter.iter().any(|f| name.contains(f.as_str())) {
             continue;
@@ -93,6 +109,7 @@ fn main() {
         let best = times[0];
         let sim = steps as f64 * dt;
         medians.insert(name.clone(), med / steps as f64);
+        per_sim_s.insert(name.clone(), med / sim);
         println!(
             "{name}: {steps} steps of {dt:.1e} s ({sim:.2} s simulated): best {best:.3} s, median {med:.3} s wall; {:.2} simulated s per wall s, {:.0} ns/step (median)",
             sim / med,
@@ -108,6 +125,15 @@ fn main() {
         if let Some(r) = ratio(a, b) {
             println!("cost per step {a} / {b}: {r:.2}");
         }
+    }
+    if let (Some(a), Some(b)) = (
+        per_sim_s.get("pressed-fbfm-default-dt"),
+        per_sim_s.get("pressed-fbfm-no-drag"),
+    ) {
+        println!(
+            "cost per simulated second, each at its default step, pressed-fbfm / pressed-fbfm-no-drag: {:.2}",
+            a / b
+        );
     }
 }
 

@@ -389,3 +389,27 @@ fn a_pressed_support_whose_contact_opens_is_reported() {
     let w = simulation::pressed_contact_opened(&p, "tip", &[1.0, 1.0, 0.0, 1e-4], 2e-5).unwrap();
     assert!(w.contains("surface 3 clear but touched"), "{w}");
 }
+
+/// The check at work on a run: the pressed lattice started at rest
+/// undeflected, with no transient, falls into the V during the analysed
+/// record, so its pressed bars are out of contact at first; the run warns
+/// and names the step of the impacting rule.
+#[test]
+fn a_pressed_tube_started_off_the_bars_warns() {
+    let mut case = pressed_lattice(2e-6, 2);
+    case.solver.initial_state = fretsim_core::case::InitialState::Rest;
+    case.solver.transient_s = 0.0;
+    case.solver.duration_s = 0.3;
+    let prep = simulation::prepare(&case).unwrap();
+    assert_eq!(prep.time_step.pressed.len(), 1);
+    let fine = prep.time_step.limit.as_ref().unwrap().time_scale_s / STEPS_PER_CONTACT;
+    let r = simulation::run(&case, RunOptions::default(), &mut NoObserver).unwrap();
+    let w: Vec<&String> = r
+        .warnings
+        .iter()
+        .filter(|w| w.contains("was taken as pressed"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", r.warnings);
+    assert!(w[0].contains("surface 0 pressed but in contact"), "{}", w[0]);
+    assert!(w[0].contains(&format!("solver.dt_s = {fine:.4e} s")), "{}", w[0]);
+}

@@ -51,8 +51,8 @@
 //!    uncoupled) and the margin `m` = [`PRESSED_MARGIN_SIGMA`]. A clearance
 //!    in units of `d_rsi` is taken against the estimate
 //!    `d_rsi^2 = |u_s|^2 + sigma_y^2 + sigma_z^2`, so that the step does not
-//!    depend on the record. A run whose pressed contact opens after all is reported
-//!    (a warning in summary.json). This holds for force-balance friction
+//!    depend on the record. A run whose pressed contact opens after all is
+//!    reported (a warning in summary.json). This holds for force-balance friction
 //!    with the distributed or point contact; other supports keep
 //!    [`STEPS_PER_CONTACT`] (spring-damper friction is measurably biased at
 //!    the coarser step, and the velocity-limited law's force solve then

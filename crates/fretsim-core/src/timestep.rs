@@ -196,7 +196,8 @@ pub struct PressedSupport {
 /// turbulence response, `sum_i phi_i^2 g_i^2 S_F(f_i) pi f_i / (4 zeta_i
 /// omega_i^4)` per plane (each mode's white-noise response). Returns
 /// `([u_y, u_z], [var_y, var_z])` (m, m^2); `None` for a measured history,
-/// whose statistics are its own.
+/// whose statistics are its own, and for a tube with a rigid-body bending
+/// mode.
 pub fn support_inactive_estimate(
     case: &Case,
     basis: &ModalBasis,
@@ -222,7 +223,9 @@ pub fn support_inactive_estimate(
             _ => continue,
         };
         if w.is_nan() || w <= 0.0 {
-            continue;
+            // a rigid-body bending mode: no static deflection, an unbounded
+            // response (case validation refuses such a tube)
+            return None;
         }
         if k == 1 {
             mean[1] += static_drag_n_per_m * phi * g / (w * w);

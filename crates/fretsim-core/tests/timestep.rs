@@ -413,3 +413,45 @@ fn a_pressed_tube_started_off_the_bars_warns() {
     assert!(w[0].contains("surface 0 pressed but in contact"), "{}", w[0]);
     assert!(w[0].contains(&format!("solver.dt_s = {fine:.4e} s")), "{}", w[0]);
 }
+
+/// The estimate takes each plane's own modes: with the lift-plane
+/// displacement also held at mid-length (uy fixed at node 15), the drag
+/// plane is still the cantilever's, and its static deflection the closed
+/// form, while the lift-plane sigma drops; a tube free in bending (a
+/// rigid-body mode) has no static deflection and gets no estimate.
+#[test]
+fn the_support_inactive_estimate_takes_each_planes_modes() {
+    let closed_form = |case: &Case| {
+        let ForcingSource::Turbulence {
+            static_drag_n_per_m: q, ..
+        } = case.excitation.source
+        else {
+            unreachable!()
+        };
+        let t = &case.tube;
+        let (l, x) = (t.length_m(), t.node_x_m[TIP]);
+        q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * t.youngs_modulus_pa * t.section.second_moment_m4)
+    };
+    let estimate = |case: &Case| {
+        let prep = simulation::prepare(case).unwrap();
+        let b = &prep.basis;
+        let span = case.excitation.span_m;
+        let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
+        timestep::support_inactive_estimate(case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP)
+    };
+    let case = pressed_lattice(1e-5, 1);
+    let (_, var_free) = estimate(&case).unwrap();
+    let mut held = case.clone();
+    held.tube.constraints[15].fixed[Dof::Uy as usize] = true;
+    let (mean, var) = estimate(&held).unwrap();
+    let closed = closed_form(&held);
+    assert!((mean[1] - closed).abs() < 5e-3 * closed, "{} vs {closed}", mean[1]);
+    assert!(var[0] < 0.5 * var_free[0], "{var:?} vs {var_free:?}");
+    assert!((var[1] - var_free[1]).abs() < 1e-9 * var_free[1]);
+
+    let mut free = case.clone();
+    for c in &mut free.tube.constraints {
+        *c = fretsim_core::tube::NodeConstraint::FREE;
+    }
+    assert!(estimate(&free).is_none());
+}

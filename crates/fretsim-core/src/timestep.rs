@@ -196,8 +196,8 @@ pub struct PressedSupport {
 /// turbulence response, `sum_i phi_i^2 g_i^2 S_F(f_i) pi f_i / (4 zeta_i
 /// omega_i^4)` per plane (each mode's white-noise response). Returns
 /// `([u_y, u_z], [var_y, var_z])` (m, m^2); `None` for a measured history,
-/// whose statistics are its own, and for a tube with a rigid-body bending
-/// mode.
+/// whose statistics are its own, for a tube with a rigid-body bending
+/// mode, and for an undamped mode under turbulence.
 pub fn support_inactive_estimate(
     case: &Case,
     basis: &ModalBasis,
@@ -231,7 +231,11 @@ pub fn support_inactive_estimate(
             mean[1] += static_drag_n_per_m * phi * g / (w * w);
         }
         let plane = if k == 0 { Plane::Y } else { Plane::Z };
-        if let (Some(sp), true) = (spectrum_of(case, plane), zeta[i] > 0.0) {
+        if let Some(sp) = spectrum_of(case, plane) {
+            if zeta[i].is_nan() || zeta[i] <= 0.0 {
+                // an undamped forced mode: an unbounded response
+                return None;
+            }
             let f = basis.frequencies_hz[i];
             var[k] += phi * phi * g * g * sp.psd(f, &case.excitation.flow) * PI * f / (4.0 * zeta[i] * w.powi(4));
         }

@@ -454,4 +454,72 @@ fn the_support_inactive_estimate_takes_each_planes_modes() {
         *c = fretsim_core::tube::NodeConstraint::FREE;
     }
     assert!(estimate(&free).is_none());
+    // an undamped mode under turbulence responds without bound
+    let mut undamped = case.clone();
+    undamped.damping = fretsim_core::case::Damping::Uniform(0.0);
+    assert!(estimate(&undamped).is_none());
+    // each plane its own spectrum: no drag fluctuation, no z variance
+    let mut lift_only = case.clone();
+    if let ForcingSource::Turbulence { drag, .. } = &mut lift_only.excitation.source {
+        *drag = None;
+    }
+    let (mean_l, var_l) = estimate(&lift_only).unwrap();
+    assert_eq!(var_l[1], 0.0);
+    assert!((var_l[0] - var_free[0]).abs() < 1e-12 * var_free[0]);
+    assert!((mean_l[1] - closed_form(&case)).abs() < 5e-3 * closed_form(&case));
+}
+
+/// The single-mode variance estimate against the exact spectral integral
+/// of the support-inactive response, `var = int_0^f_max S_F(f) |sum_i phi_i
+/// g_i H_i(f)|^2 df` with `H_i = 1 / (omega_i^2 - omega^2 + 2 i zeta_i
+/// omega_i omega)`, by quadrature (log-spaced, 400 points per half-power
+/// bandwidth of the first mode): within 1 % in each plane at 1 % damping
+/// (the estimate drops the spectrum's slope across each resonance and the
+/// modes' cross terms, both of order zeta).
+#[test]
+fn the_variance_estimate_is_the_spectral_integral_of_the_response() {
+    let case = pressed_lattice(1e-5, 1);
+    let prep = simulation::prepare(&case).unwrap();
+    let b = &prep.basis;
+    let span = case.excitation.span_m;
+    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
+    let (g_lift, g_drag) = (g(Dof::Uy), g(Dof::Uz));
+    let (_, var) = timestep::support_inactive_estimate(&case, b, &g_lift, &g_drag, &prep.zeta, TIP).unwrap();
+    let ForcingSource::Turbulence {
+        lift: Some(spectrum), ..
+    } = &case.excitation.source
+    else {
+        unreachable!()
+    };
+    for (k, dof, gp, plane) in [
+        (0, Dof::Uy, &g_lift, modal::Plane::Y),
+        (1, Dof::Uz, &g_drag, modal::Plane::Z),
+    ] {
+        let row = dof_index(TIP, dof);
+        let modes: Vec<(f64, f64, f64)> = (0..b.n_modes())
+            .filter(|&i| b.planes[i] == plane)
+            .map(|i| (b.omega_rad_per_s[i], b.shapes[(row, i)] * gp[i], prep.zeta[i]))
+            .collect();
+        let (f_lo, f_hi): (f64, f64) = (0.01, prep.max_frequency_hz);
+        let n = 2_000_000;
+        let r = (f_hi / f_lo).ln() / n as f64;
+        let mut exact = 0.0;
+        for j in 0..n {
+            let f = f_lo * ((j as f64 + 0.5) * r).exp();
+            let w = 2.0 * PI * f;
+            let (mut re, mut im) = (0.0, 0.0);
+            for &(wi, a, z) in &modes {
+                let (dr, di) = (wi * wi - w * w, 2.0 * z * wi * w);
+                let d2 = dr * dr + di * di;
+                re += a * dr / d2;
+                im -= a * di / d2;
+            }
+            exact += spectrum.psd(f, &case.excitation.flow) * (re * re + im * im) * f * r;
+        }
+        assert!(
+            (var[k] - exact).abs() < 0.01 * exact,
+            "plane {k}: estimate {:e}, spectral integral {exact:e}",
+            var[k]
+        );
+    }
 }

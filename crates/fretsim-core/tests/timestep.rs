@@ -523,3 +523,41 @@ fn the_variance_estimate_is_the_spectral_integral_of_the_response() {
         );
     }
 }
+
+/// A clearance in units of d_rsi is classified against the estimate's
+/// `d_rsi = sqrt(|u_s|^2 + sigma_y^2 + sigma_z^2)`, not the random record:
+/// the margin is `|n . u_s - x d_rsi| / sigma_n` of the closest surface,
+/// to round-off, and the same case with every clearance in metres at `x
+/// d_rsi` gets the same classification and margin.
+#[test]
+fn a_clearance_in_units_of_d_rsi_is_classified_against_the_estimate() {
+    let x = 0.1;
+    let mut case = pressed_lattice(1e-5, 1);
+    case.supports[0].clearance_over_d_rsi = vec![Some(x); 4];
+    let prep = simulation::prepare(&case).unwrap();
+    let b = &prep.basis;
+    let span = case.excitation.span_m;
+    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
+    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP).unwrap();
+    let d_rsi = (mean[0].powi(2) + mean[1].powi(2) + var[0] + var[1]).sqrt();
+    let c = x * d_rsi;
+    let margin = [30.0f64, 150.0, 210.0, 330.0]
+        .iter()
+        .map(|a| {
+            let n = [a.to_radians().cos(), a.to_radians().sin()];
+            (n[0] * mean[0] + n[1] * mean[1] - c).abs() / (n[0] * n[0] * var[0] + n[1] * n[1] * var[1]).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min);
+    let p = &prep.time_step.pressed;
+    assert_eq!(p.len(), 1);
+    assert_eq!(p[0].pressed, vec![true, true, false, false]);
+    assert!(
+        (p[0].margin_sigma - margin).abs() < 1e-12 * margin,
+        "{} vs {margin}",
+        p[0].margin_sigma
+    );
+    let metres = pressed_lattice(c, 1);
+    let q = simulation::prepare(&metres).unwrap().time_step.pressed;
+    assert_eq!(q[0].pressed, p[0].pressed);
+    assert!((q[0].margin_sigma - margin).abs() < 1e-12 * margin);
+}

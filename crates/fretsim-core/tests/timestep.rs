@@ -561,3 +561,41 @@ fn a_clearance_in_units_of_d_rsi_is_classified_against_the_estimate() {
     assert_eq!(q[0].pressed, p[0].pressed);
     assert!((q[0].margin_sigma - margin).abs() < 1e-12 * margin);
 }
+
+/// A drilled hole pressed by the static drag: its one surface's normal is
+/// the static deflection's direction (+z), so it is pressed with the margin
+/// `(|u_s| - C) / sigma_z`, and the run stays in contact; without the
+/// static drag the hole is not pressed.
+#[test]
+fn a_drilled_hole_pressed_by_the_static_drag_takes_half_the_contact_steps() {
+    let mut case = pressed_lattice(1e-5, 1);
+    case.supports[0].geometry = SupportGeometry::DrilledHole { clearance_m: 1e-5 };
+    case.supports[0].model = ContactModel::Point;
+    let prep = simulation::prepare(&case).unwrap();
+    let b = &prep.basis;
+    let span = case.excitation.span_m;
+    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
+    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP).unwrap();
+    let p = &prep.time_step.pressed;
+    assert_eq!(p.len(), 1);
+    assert_eq!(p[0].pressed, vec![true]);
+    let margin = (mean[1] - 1e-5) / var[1].sqrt();
+    assert!(
+        (p[0].margin_sigma - margin).abs() < 1e-12 * margin,
+        "{} vs {margin}",
+        p[0].margin_sigma
+    );
+    assert_eq!(prep.time_step.limit.as_ref().unwrap().steps, STEPS_PER_PRESSED_CONTACT);
+    case.solver.duration_s = 1.0;
+    let r = simulation::run(&case, RunOptions::default(), &mut NoObserver).unwrap();
+    assert_eq!(r.supports[0].bars[0].total.contact_ratio, 1.0);
+    assert!(r.warnings.iter().all(|w| !w.contains("pressed")), "{:?}", r.warnings);
+
+    if let ForcingSource::Turbulence {
+        static_drag_n_per_m, ..
+    } = &mut case.excitation.source
+    {
+        *static_drag_n_per_m = 0.0;
+    }
+    assert!(simulation::prepare(&case).unwrap().time_step.pressed.is_empty());
+}

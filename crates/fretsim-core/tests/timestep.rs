@@ -370,6 +370,18 @@ fn a_tube_pressed_into_the_lattice_by_its_static_drag_takes_half_the_contact_ste
     assert!(prep.time_step.pressed.is_empty(), "{:?}", prep.time_step.pressed);
     let lim = prep.time_step.limit.as_ref().unwrap();
     assert_eq!((lim.kind, lim.steps), (ScaleKind::Contact, STEPS_PER_CONTACT));
+    // pressed, but by 2 sigma only: not pressed enough
+    let b = &prep.basis;
+    let span = case.excitation.span_m;
+    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
+    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP).unwrap();
+    let n = [30f64.to_radians().cos(), 30f64.to_radians().sin()];
+    let sigma = (n[0] * n[0] * var[0] + n[1] * n[1] * var[1]).sqrt();
+    let shallow = pressed_lattice(n[1] * mean[1] - 2.0 * sigma, 1);
+    assert!(simulation::prepare(&shallow).unwrap().time_step.pressed.is_empty());
+    // every bar clear (by far): nothing pressed, nothing to relax
+    let wide = pressed_lattice(10.0 * static_z, 1);
+    assert!(simulation::prepare(&wide).unwrap().time_step.pressed.is_empty());
 }
 
 /// The run-time check of the classification: a pressed surface out of

@@ -375,6 +375,63 @@ mod tests {
         assert!(edge_load(&base, C, K, 0.0, 0.6, -1.0).is_none());
     }
 
+    /// Condition (i) is `n_PCN - C <= 0`, closed, as the support-level test
+    /// of the caller (`pcn_free`): a PCN exactly on the bar plane still
+    /// gives edge contact. A straight tube from `(0, C)` rising by `h` over
+    /// the element: B is the foot of the perpendicular from the edge point
+    /// `(xi_e le, C)` on the chord, `eta_B = xi_e le^2 / (le^2 + h^2)`, and
+    /// the axis there is `h eta_B` past the plane (the Hermite interpolation
+    /// of a straight line is the line), so `F = K h eta_B`.
+    #[test]
+    fn a_pcn_exactly_on_the_bar_plane_still_gives_edge_contact() {
+        let h = 4.0e-5;
+        let xi_e = 0.5;
+        let mut q = [0.0; 12];
+        q[1] = C;
+        q[4] = h / LE;
+        q[7] = C + h;
+        q[10] = h / LE;
+        let el = LocalElement {
+            le_m: LE,
+            q,
+            qdot: [0.0; 12],
+        };
+        assert_eq!(el.q[1] - C, 0.0);
+        let load = edge_load(&el, C, K, 0.0, xi_e, 1.0).expect("edge contact with the PCN on the plane");
+        let eta_b = xi_e * LE * LE / (LE * LE + h * h);
+        assert!((load.xi_b - eta_b).abs() < 1e-12, "{} vs {eta_b}", load.xi_b);
+        let want = K * h * eta_b;
+        assert!((load.force_n - want).abs() <= 1e-9 * want, "{} vs {want}", load.force_n);
+        // mirrored: the PCN is node 1, exactly on the plane
+        let m = edge_load(&mirror(&el), C, K, 0.0, 1.0 - xi_e, -1.0).expect("mirrored edge contact");
+        assert!((m.force_n - want).abs() <= 1e-9 * want, "{} vs {want}", m.force_n);
+    }
+
+    /// Condition (iii) is `delta_B > 0`, open: a tube that reaches the edge
+    /// with zero penetration touches nothing (no contact, not a contact of
+    /// zero force), as a point contact at zero gap. The edge on node 1, the
+    /// NCN exactly on the bar plane and moving into it, node 1 pulled back
+    /// axially so that the projection is clamped to the node: B is node 1
+    /// and `delta_B = n1 - C = 0` exactly (N3(1) = 1, the others 0).
+    #[test]
+    fn a_tube_reaching_the_edge_with_zero_penetration_is_not_in_contact() {
+        let mut el = rigid();
+        el.q[0] = -2.0e-6;
+        el.q[6] = -3.0e-6;
+        el.q[7] = C;
+        el.qdot[7] = 0.1;
+        let g = edge_gap(&el, C, 1.0);
+        assert!(g.clamped && g.xi_b == 1.0, "{g:?}");
+        assert_eq!(g.penetration_m, 0.0);
+        assert!(el.q[7] > el.q[1] && el.q[1] < C);
+        assert_eq!(edge_load(&el, C, K, 0.8, 1.0, 1.0), None);
+        // a hair further in: contact, F = K delta_B (1 + 1.5 alpha v)
+        el.q[7] = C + 1.0e-9;
+        let load = edge_load(&el, C, K, 0.8, 1.0, 1.0).expect("edge contact");
+        let want = K * 1.0e-9 * (1.0 + 1.5 * 0.8 * 0.1);
+        assert!((load.force_n - want).abs() <= 1e-6 * want, "{} vs {want}", load.force_n);
+    }
+
     /// Mirror x -> le - x: swap nodes, flip a and the slopes.
     fn mirror(el: &LocalElement) -> LocalElement {
         let f = |v: &[f64; 12]| {

@@ -283,3 +283,52 @@ impl ForcingCursor<'_> {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::excitation::RealFftPlanner;
+
+    /// A store whose later blocks cannot be synthesised (a negative PSD,
+    /// behind a block 0 given by hand): such a block reads as zeros, the
+    /// first error is kept, and `check` reports it, so that the run fails
+    /// instead of running on a silent record.
+    #[test]
+    fn a_block_that_cannot_be_synthesised_reads_as_zeros_and_is_reported() {
+        let layout = BlockLayout::with_block(1000, 256, 32);
+        assert!(layout.n_blocks > 2, "{layout:?}");
+        let synthesis = Synthesis {
+            spectrum: Spectrum::FlatBand {
+                f_min_hz: 1.0,
+                f_max_hz: 1.0e4,
+                psd_n2_per_m2_per_hz: -1.0,
+            },
+            flow: crate::canonical::hwd05_flow(),
+            dt_s: 1e-3,
+            max_frequency_hz: 100.0,
+            seed: 1,
+            stream: 1,
+            layout,
+            plan: RealFftPlanner::<f64>::new().plan_fft_inverse(layout.block_len),
+        };
+        let records = ForcingRecords {
+            lift: Record::Blocks(Box::new(BlockStore::new(synthesis, vec![1.0; layout.block_len], 0.0))),
+            drag: Record::Zero,
+            static_drag_n_per_m: 0.0,
+            history: None,
+            dt_s: 1e-3,
+            parseval_relative_error: 0.0,
+            f_tur_n_per_m: 0.0,
+            w_tur_w: None,
+        };
+        assert_eq!(records.blocks(), layout.n_blocks);
+        let mut c = records.cursor();
+        assert_eq!(c.loads(0), [1.0, 0.0]);
+        assert!(records.check().is_ok());
+        // in block 1, past its crossfade with block 0
+        let k = layout.hop + layout.crossfade + 5;
+        assert_eq!(c.loads(k), [0.0, 0.0]);
+        let e = records.check();
+        assert!(matches!(e, Err(ExcitationError::NegativePsd { .. })), "{e:?}");
+    }
+}

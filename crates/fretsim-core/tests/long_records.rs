@@ -138,6 +138,14 @@ fn blocked_lift_record_is_made_of_the_block_syntheses() {
             "solo block 1 at {o}"
         );
     }
+    // a reader whose first step is inside the crossfade (block 0 never
+    // read through it) fetches both blocks of the fade
+    for o in [0, cf / 3, cf - 1] {
+        let th = std::f64::consts::FRAC_PI_2 * (o as f64 + 0.5) / cf as f64;
+        let want = th.cos() * b0.samples[h + o] + th.sin() * b1.samples[o];
+        let got = forcing.cursor().loads(h + o)[0];
+        assert_eq!(got.to_bits(), want.to_bits(), "cold start in the fade at {o}");
+    }
     assert_eq!(c.loads(1000)[1], 0.0, "no drag spectrum");
     // each block carries the target variance by Parseval; the record, with
     // its blocks cut at the hop and the independent crossfaded pairs,
@@ -217,6 +225,33 @@ fn readers_on_two_threads_and_a_late_reader_see_the_same_record() {
     for k in (3_000_000..n).step_by(1013) {
         assert_eq!(c1.loads(k)[0].to_bits(), c2.loads(k)[0].to_bits());
     }
+}
+
+/// Three blocks, and a reader that stays in block 0 while another reads
+/// the whole record: when it comes to block 1, the store holds block 0 (its
+/// own) alive and block 2 as the newest; it gets block 1, synthesised
+/// again to the same bits, and both read the same record.
+#[test]
+fn a_reader_held_in_the_first_of_three_blocks_reads_the_same_record() {
+    // 600 s at 0.1 ms: 6,000,001 samples, three blocks
+    let case = long_case(600.0);
+    let prep = simulation::prepare(&case).unwrap();
+    let forcing = simulation::forcing_records(&case, &prep).unwrap();
+    assert_eq!(forcing.blocks(), 3);
+    let n = prep.n_steps + 1;
+    let layout = BlockLayout::new(n);
+    let step = |h: u64, x: f64| h.rotate_left(7) ^ x.to_bits();
+    let mut late = forcing.cursor();
+    let mut h_late = 0u64;
+    for k in 0..layout.hop / 2 {
+        h_late = step(h_late, late.loads(k)[0]);
+    }
+    let mut ahead = forcing.cursor();
+    let h_ahead = (0..n).fold(0u64, |h, k| step(h, ahead.loads(k)[0]));
+    for k in layout.hop / 2..n {
+        h_late = step(h_late, late.loads(k)[0]);
+    }
+    assert_eq!(h_late, h_ahead);
 }
 
 #[test]

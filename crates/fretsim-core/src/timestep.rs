@@ -472,5 +472,324 @@ mod tests {
         assert_eq!(share_frequency(&f, &w, 0.5), Some(30.0));
         assert_eq!(share_frequency(&f, &w, 0.9995), Some(300.0));
         assert_eq!(share_frequency(&f, &[0.0; 3], 0.99), None);
+        // the shares, not the weights: flexibilities of order 1e-6 m/N
+        // give the same frequencies
+        let w = w.map(|x| 3.0e-6 * x);
+        assert_eq!(share_frequency(&f, &w, 0.99), Some(100.0));
+        assert_eq!(share_frequency(&f, &w, 0.5), Some(30.0));
+        assert_eq!(share_frequency(&f, &w, 0.9995), Some(300.0));
+    }
+
+    /// The names of the case file (`solver.dt_rule`) and of the outputs,
+    /// and the one-line description of a scale.
+    #[test]
+    fn rules_and_scales_are_named_as_in_the_case_file_and_the_outputs() {
+        assert_eq!(DtRule::Paper.as_str(), "paper");
+        assert_eq!(DtRule::Accuracy.as_str(), "accuracy");
+        let kinds = [
+            (ScaleKind::HighestMode, "highest_mode"),
+            (ScaleKind::Contact, "contact"),
+            (ScaleKind::Response, "response"),
+            (ScaleKind::Forcing, "forcing"),
+        ];
+        for (kind, name) in kinds {
+            assert_eq!(kind.as_str(), name);
+        }
+        let s = TimeScale {
+            kind: ScaleKind::Contact,
+            what: "support \"tip\", point contact K".into(),
+            time_scale_s: 2.472e-4,
+            steps: 10.0,
+        };
+        assert_eq!(
+            s.to_string(),
+            "contact time scale 2.4720e-4 s over 10 steps: support \"tip\", point contact K"
+        );
+        assert!((s.dt_s() - 2.472e-5).abs() <= 1e-20);
+    }
+
+    /// No mode at all: nothing moves the DOF.
+    #[test]
+    fn no_mode_gives_no_contact_scale() {
+        assert_eq!(contact_duration(&[], &[], 1.0e6), None);
+    }
+
+    // A single free node carrying a hand-made modal basis: bending modes
+    // in y at 10, 100 and 1000 Hz and in z at 15, 150 and 1500 Hz (mode
+    // 2j is the y mode j, 2j + 1 the z one), each moving only its own
+    // direction at the node. The response scale of the accuracy rule is
+    // then known by construction from the shares the modes are given.
+
+    const FY: [f64; 3] = [10.0, 100.0, 1000.0];
+    const FZ: [f64; 3] = [15.0, 150.0, 1500.0];
+    /// Modal damping ratios, different for every mode.
+    const ZETA: [f64; 6] = [0.01, 0.02, 0.005, 0.03, 0.015, 0.008];
+    /// Flat lift or drag PSD ((N/m)^2/Hz) over all the modes.
+    const S0: f64 = 2.0;
+
+    #[allow(clippy::needless_range_loop)]
+    fn two_plane_basis(phi_y: [f64; 3], phi_z: [f64; 3]) -> ModalBasis {
+        let (iy, iz) = (dof_index(0, Dof::Uy), dof_index(0, Dof::Uz));
+        let mut shapes = nalgebra::DMatrix::zeros(crate::tube::DOF_PER_NODE, 6);
+        let (mut freq, mut planes) = (Vec::new(), Vec::new());
+        for j in 0..3 {
+            shapes[(iy, 2 * j)] = phi_y[j];
+            shapes[(iz, 2 * j + 1)] = phi_z[j];
+            freq.extend([FY[j], FZ[j]]);
+            planes.extend([Plane::Y, Plane::Z]);
+        }
+        ModalBasis {
+            omega_rad_per_s: freq.iter().map(|f| 2.0 * PI * f).collect(),
+            frequencies_hz: freq,
+            planes,
+            shapes,
+            max_residual: 0.0,
+            max_orthonormality_error: 0.0,
+        }
+    }
+
+    /// Shapes whose static flexibilities phi^2 / omega^2 are `shares` of
+    /// 1e-4 m/N (the mass-normalised shape of a mode of modal mass m is
+    /// 1/sqrt(m), so phi^2/omega^2 = 1/(m omega^2), its modal flexibility).
+    fn phi_for_flexibility(f: [f64; 3], shares: [f64; 3]) -> [f64; 3] {
+        [0usize, 1, 2].map(|j| (1.0e-4 * shares[j]).sqrt() * 2.0 * PI * f[j])
+    }
+
+    /// Participations g_i that make the single-mode variance estimates
+    /// `phi^2 g^2 S(f) pi f / (4 zeta omega^4)` of the modes `shares` of
+    /// 1e-8 m^2, with S the smooth spectrum in the paper's flow (falling by
+    /// three decades from 10 to 1500 Hz).
+    fn g_for_variance(f: [f64; 3], phi: [f64; 3], zeta: [f64; 3], shares: [f64; 3]) -> [f64; 3] {
+        let flow = crate::canonical::hwd05_flow();
+        [0usize, 1, 2].map(|j| {
+            let w = 2.0 * PI * f[j];
+            let s = crate::canonical::smooth_spectrum().psd(f[j], &flow);
+            (1.0e-8 * shares[j] * 4.0 * zeta[j] * w.powi(4) / (phi[j] * phi[j] * s * PI * f[j])).sqrt()
+        })
+    }
+
+    fn smooth() -> Option<Spectrum> {
+        Some(crate::canonical::smooth_spectrum())
+    }
+
+    fn flat() -> Option<Spectrum> {
+        Some(Spectrum::FlatBand {
+            f_min_hz: 1.0,
+            f_max_hz: 1.0e4,
+            psd_n2_per_m2_per_hz: S0,
+        })
+    }
+
+    /// The node with a flat-bar pair, point contact, no friction.
+    fn node_case(lift: Option<Spectrum>, drag: Option<Spectrum>) -> Case {
+        let mut s = crate::canonical::support(0, crate::canonical::flat_bar_pair(1.0e-4), ContactModel::Point);
+        s.friction = Friction::None;
+        let mut c = crate::canonical::turbulence_case(crate::canonical::single_node(), vec![s], 1, 1.0, 1);
+        c.excitation.source = ForcingSource::Turbulence {
+            lift,
+            drag,
+            static_drag_n_per_m: 0.0,
+            max_frequency_hz: None,
+        };
+        c
+    }
+
+    /// The one response scale: its frequency (Hz) and description.
+    fn response(scales: &[TimeScale]) -> (f64, String) {
+        let r: Vec<_> = scales.iter().filter(|s| s.kind == ScaleKind::Response).collect();
+        assert_eq!(r.len(), 1, "{scales:?}");
+        assert_eq!(r[0].steps, STEPS_PER_PERIOD);
+        (1.0 / r[0].time_scale_s, r[0].what.clone())
+    }
+
+    fn close(f: f64, want: f64) -> bool {
+        (f - want).abs() <= 1e-9 * want
+    }
+
+    /// Static flexibility alone (no spectrum): the response frequency is
+    /// the lowest one whose modes carry 99 % of `sum phi^2 / omega^2`, in
+    /// the direction that needs the highest. Shares 0.6, 0.385, 0.015 need
+    /// the third mode; 0.6, 0.3925, 0.0075 do not. A rigid-body mode (0
+    /// Hz, no flexibility to share) changes nothing.
+    #[test]
+    fn response_scale_carries_99_percent_of_the_static_flexibility() {
+        let low = [0.995, 0.004, 0.001];
+        let zeta = ZETA.to_vec();
+        let none = vec![0.0; 6];
+        let case = node_case(None, None);
+        for (shares, want) in [([0.6, 0.385, 0.015], FY[2]), ([0.6, 0.3925, 0.0075], FY[1])] {
+            let b = two_plane_basis(phi_for_flexibility(FY, shares), phi_for_flexibility(FZ, low));
+            let (f, what) = response(&time_scales(&case, &b, &none, &none, &zeta));
+            assert!(
+                close(f, want) && what.contains("static flexibility in y"),
+                "{f} Hz: {what}"
+            );
+        }
+        // the same in z
+        let b = two_plane_basis(
+            phi_for_flexibility(FY, low),
+            phi_for_flexibility(FZ, [0.6, 0.385, 0.015]),
+        );
+        let (f, what) = response(&time_scales(&case, &b, &none, &none, &zeta));
+        assert!(
+            close(f, FZ[2]) && what.contains("static flexibility in z"),
+            "{f} Hz: {what}"
+        );
+        // with a rigid-body mode in y (0 Hz, phi = 1) first
+        let mut b = two_plane_basis(
+            phi_for_flexibility(FY, [0.6, 0.385, 0.015]),
+            phi_for_flexibility(FZ, low),
+        );
+        b.frequencies_hz.insert(0, 0.0);
+        b.omega_rad_per_s.insert(0, 0.0);
+        b.planes.insert(0, Plane::Y);
+        b.shapes = b.shapes.clone().insert_column(0, 0.0);
+        b.shapes[(dof_index(0, Dof::Uy), 0)] = 1.0;
+        let mut zeta7 = vec![0.01];
+        zeta7.extend(ZETA);
+        let (f, what) = response(&time_scales(&case, &b, &[0.0; 7], &[0.0; 7], &zeta7));
+        assert!(
+            close(f, FY[2]) && what.contains("static flexibility in y"),
+            "{f} Hz: {what}"
+        );
+    }
+
+    /// The support-inactive turbulence response: the modes up to the
+    /// response frequency carry 99 % of the sum of the single-mode variance
+    /// estimates `phi^2 g^2 S(f) pi f / (4 zeta omega^4)`, each mode with its
+    /// own damping ratio and the participation of its own plane's forcing
+    /// (lift for y, drag for z). The flexibilities are given to the lowest
+    /// mode of each direction, so that the variance sets the scale.
+    #[test]
+    fn response_scale_carries_99_percent_of_the_turbulence_response() {
+        let low = [0.995, 0.004, 0.001];
+        let (phi_y, phi_z) = (phi_for_flexibility(FY, low), phi_for_flexibility(FZ, low));
+        let b = two_plane_basis(phi_y, phi_z);
+        let zy = [ZETA[0], ZETA[2], ZETA[4]];
+        let zz = [ZETA[1], ZETA[3], ZETA[5]];
+        // lift only: y sets the scale
+        for (shares, want) in [([0.5, 0.485, 0.015], FY[2]), ([0.5, 0.4925, 0.0075], FY[1])] {
+            let gy = g_for_variance(FY, phi_y, zy, shares);
+            let g_lift = [gy[0], 0.0, gy[1], 0.0, gy[2], 0.0];
+            let g_drag = [0.0, 0.7, 0.0, 0.7, 0.0, 0.7];
+            let (f, what) = response(&time_scales(&node_case(smooth(), None), &b, &g_lift, &g_drag, &ZETA));
+            assert!(
+                close(f, want) && what.contains("turbulence response in y"),
+                "{f} Hz: {what}"
+            );
+        }
+        // drag only: z sets the scale
+        for (shares, want) in [([0.5, 0.485, 0.015], FZ[2]), ([0.5, 0.4925, 0.0075], FZ[1])] {
+            let gz = g_for_variance(FZ, phi_z, zz, shares);
+            let g_drag = [0.0, gz[0], 0.0, gz[1], 0.0, gz[2]];
+            let g_lift = [0.7, 0.0, 0.7, 0.0, 0.7, 0.0];
+            let (f, what) = response(&time_scales(&node_case(None, smooth()), &b, &g_lift, &g_drag, &ZETA));
+            assert!(
+                close(f, want) && what.contains("turbulence response in z"),
+                "{f} Hz: {what}"
+            );
+        }
+        // with an undamped mode (here a z one) the single-mode estimates
+        // are not all finite and the rule uses the static flexibility
+        // alone: the z modes' 15 Hz
+        let gy = g_for_variance(FY, phi_y, zy, [0.5, 0.485, 0.015]);
+        let g_lift = [gy[0], 0.0, gy[1], 0.0, gy[2], 0.0];
+        let mut zeta = ZETA;
+        zeta[3] = 0.0;
+        let (f, what) = response(&time_scales(&node_case(smooth(), None), &b, &g_lift, &[0.0; 6], &zeta));
+        assert!(
+            close(f, FZ[0]) && what.contains("static flexibility in z"),
+            "{f} Hz: {what}"
+        );
+    }
+
+    /// HWD05's rule needs a highest mode with a period: a basis of rigid
+    /// modes alone (0 Hz) has none, and its paper step is unbounded.
+    #[test]
+    fn rigid_modes_alone_have_no_highest_mode_scale() {
+        let mut b = two_plane_basis([1.0; 3], [1.0; 3]);
+        b.frequencies_hz = vec![0.0; 6];
+        b.omega_rad_per_s = vec![0.0; 6];
+        let case = node_case(flat(), flat());
+        let z = [0.01; 6];
+        let scales = time_scales(&case, &b, &[0.5; 6], &[0.5; 6], &z);
+        assert!(scales.iter().all(|s| s.kind != ScaleKind::HighestMode), "{scales:?}");
+        let c = choose(&case, &b, &[0.5; 6], &[0.5; 6], &z);
+        assert_eq!(c.dt_paper_s, f64::INFINITY);
+        // the contact still has a duration: three rigid modes of phi = 1
+        // in y move a mass 1 / (3 phi^2) = 1/3 kg on the point contact
+        // K = 1e6 N/m, pi sqrt(m / K)
+        let want = PI * (1.0 / 3.0 / 1.0e6f64).sqrt();
+        let lim = c.accuracy_limit.expect("a contact scale");
+        assert_eq!(lim.kind, ScaleKind::Contact);
+        assert!((lim.time_scale_s - want).abs() <= 1e-12 * want, "{lim:?}");
+    }
+
+    /// The contact stiffnesses of a finite-width support: the segment
+    /// stiffness K_g w always, the concentrated edge spring K only with
+    /// HWD05's edge law, the SDFM adherence stiffness K_a with that law.
+    #[test]
+    fn finite_width_contact_scales_follow_the_edge_law_and_the_friction() {
+        let width = 0.02;
+        let kg = 2.0e8;
+        let mut s = crate::canonical::support(
+            0,
+            crate::canonical::flat_bar_pair(1.0e-4),
+            ContactModel::FiniteWidth {
+                width_m: width,
+                gap_stiffness_n_per_m2: kg,
+                edge_contact: EdgeContact::Distributed,
+            },
+        );
+        assert_eq!(contact_stiffnesses(&s), vec![("segment K_g w".to_string(), kg * width)]);
+        s.model = ContactModel::FiniteWidth {
+            width_m: width,
+            gap_stiffness_n_per_m2: kg,
+            edge_contact: EdgeContact::Hwd05,
+        };
+        s.friction = Friction::SpringDamper {
+            mu_static: 0.2,
+            mu_dynamic: 0.1,
+            stiffness_n_per_m: 5.0e5,
+            damping_n_s_per_m: 1.0,
+        };
+        assert_eq!(
+            contact_stiffnesses(&s),
+            vec![
+                ("segment K_g w".to_string(), kg * width),
+                ("edge K_spr".to_string(), 1.0e6),
+                ("adherence K_a".to_string(), 5.0e5),
+            ]
+        );
+    }
+
+    /// The forcing scales: an explicit cut-off f over 2.5 steps per period,
+    /// and a measured history no coarser than its smallest sample interval.
+    #[test]
+    fn forcing_scales_of_a_cut_off_and_of_a_history() {
+        let b = two_plane_basis([1.0; 3], [1.0; 3]);
+        let z = ZETA;
+        let mut case = node_case(flat(), None);
+        let forcing = |case: &Case| -> Vec<TimeScale> {
+            time_scales(case, &b, &[0.5; 6], &[0.0; 6], &z)
+                .into_iter()
+                .filter(|s| s.kind == ScaleKind::Forcing)
+                .collect()
+        };
+        assert!(forcing(&case).is_empty());
+        if let ForcingSource::Turbulence { max_frequency_hz, .. } = &mut case.excitation.source {
+            *max_frequency_hz = Some(400.0);
+        }
+        let f = forcing(&case);
+        assert_eq!(f.len(), 1);
+        assert!((f[0].dt_s() - 1.0e-3).abs() <= 1e-15, "{f:?}");
+        case.excitation.source = ForcingSource::History(crate::case::ForceHistory {
+            time_s: vec![0.0, 0.01, 0.015, 0.03],
+            fy_n_per_m: vec![0.0; 4],
+            fz_n_per_m: vec![0.0; 4],
+        });
+        let f = forcing(&case);
+        assert_eq!(f.len(), 1);
+        assert!((f[0].dt_s() - 0.005).abs() <= 1e-15, "{f:?}");
     }
 }

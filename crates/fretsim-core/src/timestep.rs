@@ -236,11 +236,19 @@ pub fn support_inactive_estimate(
                 // an undamped forced mode: an unbounded response
                 return None;
             }
-            let f = basis.frequencies_hz[i];
-            var[k] += phi * phi * g * g * sp.psd(f, &case.excitation.flow) * PI * f / (4.0 * zeta[i] * w.powi(4));
+            var[k] += single_mode_variance(case, sp, basis.frequencies_hz[i], w, phi, g, zeta[i]);
         }
     }
     Some((mean, var))
+}
+
+/// The support-inactive variance of one lightly damped mode (frequency
+/// `f_hz`, circular frequency `omega`, damping ratio `zeta`) under
+/// turbulence of PSD `sp`, at a DOF of shape entry `phi`, `g` its modal
+/// participation: the white-noise response `phi^2 g^2 S_F(f) pi f / (4
+/// zeta omega^4)`.
+fn single_mode_variance(case: &Case, sp: &Spectrum, f_hz: f64, omega: f64, phi: f64, g: f64, zeta: f64) -> f64 {
+    phi * phi * g * g * sp.psd(f_hz, &case.excitation.flow) * PI * f_hz / (4.0 * zeta * omega.powi(4))
 }
 
 /// The supports that the static load keeps pressed (module docs), from
@@ -447,6 +455,19 @@ fn spectrum_of(case: &Case, plane: Plane) -> Option<&Spectrum> {
 
 /// The time scales of the accuracy rule, the paper's first.
 pub fn time_scales(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f64], zeta: &[f64]) -> Vec<TimeScale> {
+    let pressed = pressed_supports(case, basis, g_lift, g_drag, zeta);
+    scales_of(case, basis, g_lift, g_drag, zeta, &pressed)
+}
+
+/// [`time_scales`] with the pressed supports known.
+fn scales_of(
+    case: &Case,
+    basis: &ModalBasis,
+    g_lift: &[f64],
+    g_drag: &[f64],
+    zeta: &[f64],
+    pressed: &[PressedSupport],
+) -> Vec<TimeScale> {
     let f_max = basis.frequencies_hz.iter().fold(0.0f64, |a, &f| a.max(f));
     let mut scales = Vec::new();
     if f_max > 0.0 {
@@ -471,7 +492,6 @@ pub fn time_scales(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f6
             }
         }
     };
-    let pressed = pressed_supports(case, basis, g_lift, g_drag, zeta);
     for (si, s) in case.supports.iter().enumerate() {
         let (omega, py, pz) = node_entries(basis, s.node);
         let press = pressed.iter().find(|p| p.support == si);
@@ -516,11 +536,7 @@ pub fn time_scales(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f6
                         let plane = basis.planes[i];
                         let g = if plane == Plane::Y { g_lift[i] } else { g_drag[i] };
                         match (flexural[i], spectrum_of(case, plane)) {
-                            (true, Some(sp)) => {
-                                let f = freq[i];
-                                phi[i] * phi[i] * g * g * sp.psd(f, &case.excitation.flow) * PI * f
-                                    / (4.0 * zeta[i] * omega[i].powi(4))
-                            }
+                            (true, Some(sp)) => single_mode_variance(case, sp, freq[i], omega[i], phi[i], g, zeta[i]),
                             _ => 0.0,
                         }
                     })
@@ -576,8 +592,8 @@ pub fn time_scales(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f6
 /// The time step of `case` (s): an explicit `solver.dt_s`, or the step of
 /// its `solver.dt_rule` (module docs).
 pub fn choose(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f64], zeta: &[f64]) -> TimeStepChoice {
-    let scales = time_scales(case, basis, g_lift, g_drag, zeta);
     let pressed = pressed_supports(case, basis, g_lift, g_drag, zeta);
+    let scales = scales_of(case, basis, g_lift, g_drag, zeta, &pressed);
     let paper = scales.iter().find(|s| s.kind == ScaleKind::HighestMode).cloned();
     let dt_paper_s = paper.as_ref().map_or(f64::INFINITY, TimeScale::dt_s);
     let accuracy = scales

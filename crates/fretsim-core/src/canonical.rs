@@ -86,6 +86,34 @@ pub fn smooth_spectrum() -> Spectrum {
     }
 }
 
+/// HWD05's static drag with `Cd = 1` in its air flow, `0.5 rho U^2 D`
+/// (N/m).
+pub fn hwd05_static_drag_n_per_m() -> f64 {
+    let f = hwd05_flow();
+    0.5 * f.density_kg_per_m3 * f.velocity_m_per_s.powi(2) * f.diameter_m
+}
+
+/// Deflection of a cantilever of length `l` clamped at x = 0 under a
+/// uniform line load `q` (N/m), at `x`: `q x^2 (6 l^2 - 4 l x + x^2) / (24
+/// E I)`; at the tip `q l^4 / (8 E I)`.
+pub fn cantilever_deflection(q: f64, x: f64, l: f64, ei: f64) -> f64 {
+    q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * ei)
+}
+
+/// HWD05's rhomboid lattice of four bars, normals at 30, 150, 210 and 330
+/// deg from +y toward +z, each with the given clearance.
+pub fn rhomboid_lattice(clearance_m: f64) -> SupportGeometry {
+    SupportGeometry::Bars(
+        [30.0f64, 150.0, 210.0, 330.0]
+            .iter()
+            .map(|a| Bar {
+                normal_angle_rad: a.to_radians(),
+                clearance_m,
+            })
+            .collect(),
+    )
+}
+
 /// A flat-bar pair (normals +y and -y) with the given clearance.
 pub fn flat_bar_pair(clearance_m: f64) -> SupportGeometry {
     SupportGeometry::Bars(vec![

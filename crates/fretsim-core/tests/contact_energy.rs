@@ -125,16 +125,9 @@ fn hwd05_edge_switch_is_not_conservative() {
 /// into the V of a rhomboid lattice (bars at 30, 150, 210, 330 deg),
 /// finite width 15 mm, 12 modes per plane, 0.8 s.
 fn pressed_lattice(friction: Friction, clearance_m: f64, seed: u64) -> Case {
-    let bars = [30.0f64, 150.0, 210.0, 330.0]
-        .iter()
-        .map(|a| Bar {
-            normal_angle_rad: a.to_radians(),
-            clearance_m,
-        })
-        .collect();
     let mut sup = canonical::support(
         canonical::HWD05_CANTILEVER_SUPPORT_NODE,
-        SupportGeometry::Bars(bars),
+        canonical::rhomboid_lattice(clearance_m),
         ContactModel::FiniteWidth {
             width_m: W,
             gap_stiffness_n_per_m2: KG,
@@ -147,8 +140,7 @@ fn pressed_lattice(friction: Friction, clearance_m: f64, seed: u64) -> Case {
         static_drag_n_per_m, ..
     } = &mut case.excitation.source
     {
-        let fl = canonical::hwd05_flow();
-        *static_drag_n_per_m = 0.5 * fl.density_kg_per_m3 * fl.velocity_m_per_s.powi(2) * fl.diameter_m;
+        *static_drag_n_per_m = canonical::hwd05_static_drag_n_per_m();
     }
     case.solver.transient_s = 0.3;
     case

@@ -4,21 +4,8 @@
 //! given in units of `d_rsi`; the band of the `psd_peak_hz` search.
 
 use fretsim_core::canonical::{self, HWD05_CANTILEVER_SUPPORT_NODE as NODE};
-use fretsim_core::case::{Bar, Case, ContactModel, ForceHistory, ForcingSource, SupportGeometry};
+use fretsim_core::case::{Case, ContactModel, ForceHistory, ForcingSource};
 use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationError, SimulationResult};
-
-/// Static drag of the paper's air flow with Cd = 1: 0.5 rho U^2 D (N/m).
-fn paper_static_drag() -> f64 {
-    let f = canonical::hwd05_flow();
-    0.5 * f.density_kg_per_m3 * f.velocity_m_per_s.powi(2) * f.diameter_m
-}
-
-/// Deflection of a cantilever of length `l` clamped at x = 0 under a
-/// uniform line load `q` (N/m), at `x`: q x^2 (6 l^2 - 4 l x + x^2) / (24 E I);
-/// at the tip q l^4 / (8 E I).
-fn cantilever_deflection(q: f64, x: f64, l: f64, ei: f64) -> f64 {
-    q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * ei)
-}
 
 /// The HWD05 cantilever with point supports at nodes 15, 29 and 30 (the
 /// tip), clearances far out of reach, 12 modes per plane.
@@ -51,7 +38,7 @@ fn d_rsi_of_a_static_load_is_the_static_deflection() {
     // part is zero; the reference is the beam's closed form (the
     // 30-element Hermite mesh is exact at the nodes for a uniform load, so
     // the difference is the truncation to 12 modes per plane)
-    let q = paper_static_drag();
+    let q = canonical::hwd05_static_drag_n_per_m();
     let mut case = cantilever_with_probes(0.2, 1);
     case.excitation.source = ForcingSource::Turbulence {
         lift: None,
@@ -64,7 +51,7 @@ fn d_rsi_of_a_static_load_is_the_static_deflection() {
     let r = run(&case);
     for (s, sup) in r.supports.iter().zip(&case.supports) {
         let x = case.tube.node_x_m[sup.node];
-        let w = cantilever_deflection(q, x, l, ei);
+        let w = canonical::cantilever_deflection(q, x, l, ei);
         let e = rel(s.d_rsi_m, w);
         eprintln!(
             "{}: x = {x:.4} m, d_rsi {:.6e} m, closed form {w:.6e} m ({e:.1e}), fluctuating {:.1e} m",
@@ -110,7 +97,7 @@ fn d_rsi_of_a_constant_lift_and_drag_history_is_the_resultant_deflection() {
     let ei = case.tube.youngs_modulus_pa * case.tube.section.second_moment_m4;
     let r = run(&case);
     for (i, s) in r.supports.iter().enumerate() {
-        let w1 = cantilever_deflection(1.0, case.tube.node_x_m[case.supports[i].node], l, ei);
+        let w1 = canonical::cantilever_deflection(1.0, case.tube.node_x_m[case.supports[i].node], l, ei);
         let lin = &r.linear_support_inactive;
         let (rms, mean) = (lin.rms_displacement_m[i], lin.mean_displacement_m[i]);
         eprintln!(
@@ -141,7 +128,7 @@ fn d_rsi_with_static_drag_adds_the_static_deflection_to_the_turbulent_response()
     // seed gives the same turbulence records); hence, per direction,
     // mean(u^2) = mean(u_t^2) + 2 u_s mean(u_t) + u_s^2, from three
     // separate runs, and the fluctuating part is that of u_t alone
-    let q = paper_static_drag();
+    let q = canonical::hwd05_static_drag_n_per_m();
     let with_drag = |static_drag: f64, turbulence: bool| {
         let mut case = cantilever_with_probes(2.0, 7);
         if let ForcingSource::Turbulence {
@@ -214,21 +201,14 @@ fn d_rsi_with_static_drag_adds_the_static_deflection_to_the_turbulent_response()
 /// the two upstream bars' clearances in units of d_rsi, the two downstream
 /// ones in metres.
 fn lattice_case(ratio: f64) -> Case {
-    let bars = [30.0f64, 150.0, 210.0, 330.0]
-        .iter()
-        .map(|a| Bar {
-            normal_angle_rad: a.to_radians(),
-            clearance_m: 5e-5,
-        })
-        .collect();
-    let sup = canonical::support(NODE, SupportGeometry::Bars(bars), ContactModel::Point);
+    let sup = canonical::support(NODE, canonical::rhomboid_lattice(5e-5), ContactModel::Point);
     let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, 1.0, 3);
     case.solver.transient_s = 0.2;
     if let ForcingSource::Turbulence {
         static_drag_n_per_m, ..
     } = &mut case.excitation.source
     {
-        *static_drag_n_per_m = paper_static_drag();
+        *static_drag_n_per_m = canonical::hwd05_static_drag_n_per_m();
     }
     case.supports[0].clearance_over_d_rsi = vec![Some(ratio), Some(ratio), None, None];
     case

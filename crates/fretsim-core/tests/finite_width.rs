@@ -4,7 +4,7 @@
 //! not of converged statistics.
 
 use fretsim_core::canonical;
-use fretsim_core::case::{Bar, Case, ContactModel, EdgeContact, ForcingSource, Friction, SupportGeometry};
+use fretsim_core::case::{Case, ContactModel, EdgeContact, ForcingSource, Friction, SupportGeometry};
 use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
 
 const KG: f64 = 2e8;
@@ -97,14 +97,7 @@ fn narrow_support_approaches_the_single_point_model() {
 /// (contact ratio 1, no segment contact).
 fn paper_lattice(model: ContactModel, seed: u64) -> Case {
     let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
-    let bars = [30.0f64, 150.0, 210.0, 330.0]
-        .iter()
-        .map(|a| Bar {
-            normal_angle_rad: a.to_radians(),
-            clearance_m: 0.0,
-        })
-        .collect();
-    let mut sup = canonical::support(node, SupportGeometry::Bars(bars), model);
+    let mut sup = canonical::support(node, canonical::rhomboid_lattice(0.0), model);
     sup.friction = Friction::ForceBalance {
         mu_static: 0.1,
         mu_dynamic: 0.1,
@@ -112,13 +105,11 @@ fn paper_lattice(model: ContactModel, seed: u64) -> Case {
     };
     let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, 1.5, seed);
     case.solver.transient_s = 0.3;
-    let flow = canonical::hwd05_flow();
     if let ForcingSource::Turbulence {
         static_drag_n_per_m, ..
     } = &mut case.excitation.source
     {
-        // 0.5 rho U^2 D Cd with Cd = 1
-        *static_drag_n_per_m = 0.5 * flow.density_kg_per_m3 * flow.velocity_m_per_s.powi(2) * flow.diameter_m;
+        *static_drag_n_per_m = canonical::hwd05_static_drag_n_per_m();
     }
     set_clearance_ratio(&mut case, 0.2);
     case

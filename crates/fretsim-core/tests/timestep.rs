@@ -7,9 +7,9 @@
 use std::f64::consts::PI;
 
 use fretsim_core::canonical::{self, HWD05_CANTILEVER_SUPPORT_NODE as TIP};
-use fretsim_core::case::{Bar, Case, ContactModel, EdgeContact, ForcingSource, Friction, SupportGeometry};
-use fretsim_core::modal;
-use fretsim_core::simulation::{self, NoObserver, RunOptions};
+use fretsim_core::case::{Case, ContactModel, EdgeContact, ForcingSource, Friction, SupportGeometry};
+use fretsim_core::modal::{self, ModalBasis};
+use fretsim_core::simulation::{self, NoObserver, Prepared, RunOptions};
 use fretsim_core::timestep::{
     self, DtRule, PressedSupport, ScaleKind, PRESSED_MARGIN_SIGMA, STEPS_PER_CONTACT, STEPS_PER_HIGHEST_PERIOD,
     STEPS_PER_PRESSED_CONTACT,
@@ -218,16 +218,9 @@ fn zero_turbulence_and_huge_static_deflection_are_reported() {
 /// 210 and 330 deg), FBFM, pressed by the static drag of Cd = 1 (0.5 rho
 /// U^2 D) along +z, every clearance `clearance_m`.
 fn pressed_lattice(clearance_m: f64, seed: u64) -> Case {
-    let bars = [30.0f64, 150.0, 210.0, 330.0]
-        .iter()
-        .map(|a| Bar {
-            normal_angle_rad: a.to_radians(),
-            clearance_m,
-        })
-        .collect();
     let mut s = canonical::support(
         TIP,
-        SupportGeometry::Bars(bars),
+        canonical::rhomboid_lattice(clearance_m),
         ContactModel::FiniteWidth {
             width_m: 0.015,
             gap_stiffness_n_per_m2: 2e8,
@@ -240,16 +233,48 @@ fn pressed_lattice(clearance_m: f64, seed: u64) -> Case {
         v0_m_per_s: 1e-4,
     };
     let mut c = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![s], 12, 2.0, seed);
-    let f = c.excitation.flow;
     if let ForcingSource::Turbulence {
         static_drag_n_per_m, ..
     } = &mut c.excitation.source
     {
-        *static_drag_n_per_m = 0.5 * f.density_kg_per_m3 * f.velocity_m_per_s.powi(2) * f.diameter_m;
+        *static_drag_n_per_m = canonical::hwd05_static_drag_n_per_m();
     }
     c.solver.dt_rule = DtRule::Accuracy;
     c.solver.transient_s = 0.5;
     c
+}
+
+/// The modal participations of `case`'s forced span in lift and drag.
+fn participations(case: &Case, basis: &ModalBasis) -> (Vec<f64>, Vec<f64>) {
+    let span = case.excitation.span_m;
+    let g = |d| {
+        modal::modal_participation(
+            basis,
+            &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d),
+        )
+    };
+    (g(Dof::Uy), g(Dof::Uz))
+}
+
+/// The accuracy rule's support-inactive estimate at the tip support of
+/// `case` (`prep` its preparation): `(mean, var)` in y and z.
+fn tip_estimate(case: &Case, prep: &Prepared) -> Option<([f64; 2], [f64; 2])> {
+    let (g_lift, g_drag) = participations(case, &prep.basis);
+    timestep::support_inactive_estimate(case, &prep.basis, &g_lift, &g_drag, &prep.zeta, TIP)
+}
+
+/// The closed-form static deflection at the tip support of the clamped
+/// cantilever under `case`'s static drag.
+fn tip_static_deflection(case: &Case) -> f64 {
+    let ForcingSource::Turbulence {
+        static_drag_n_per_m: q, ..
+    } = case.excitation.source
+    else {
+        unreachable!()
+    };
+    let t = &case.tube;
+    let ei = t.youngs_modulus_pa * t.section.second_moment_m4;
+    canonical::cantilever_deflection(q, t.node_x_m[TIP], t.length_m(), ei)
 }
 
 /// The support-inactive estimate of the accuracy rule at the tip support:
@@ -268,22 +293,8 @@ fn the_support_inactive_estimate_matches_the_closed_form_and_the_records() {
     let mut case = pressed_lattice(1e-5, 3);
     case.solver.duration_s = 20.0;
     let prep = simulation::prepare(&case).unwrap();
-    let b = &prep.basis;
-    let span = case.excitation.span_m;
-    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
-    let (g_lift, g_drag) = (g(Dof::Uy), g(Dof::Uz));
-    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g_lift, &g_drag, &prep.zeta, TIP).unwrap();
-    let ForcingSource::Turbulence {
-        static_drag_n_per_m: q, ..
-    } = case.excitation.source
-    else {
-        unreachable!()
-    };
-    let tube = &case.tube;
-    let l = tube.length_m();
-    let x = tube.node_x_m[TIP];
-    let ei = tube.youngs_modulus_pa * tube.section.second_moment_m4;
-    let closed = q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * ei);
+    let (mean, var) = tip_estimate(&case, &prep).unwrap();
+    let closed = tip_static_deflection(&case);
     assert!(mean[0] == 0.0, "no static lift: {mean:?}");
     assert!(
         (mean[1] - closed).abs() < 5e-3 * closed,
@@ -371,10 +382,7 @@ fn a_tube_pressed_into_the_lattice_by_its_static_drag_takes_half_the_contact_ste
     let lim = prep.time_step.limit.as_ref().unwrap();
     assert_eq!((lim.kind, lim.steps), (ScaleKind::Contact, STEPS_PER_CONTACT));
     // pressed, but by 2 sigma only: not pressed enough
-    let b = &prep.basis;
-    let span = case.excitation.span_m;
-    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
-    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP).unwrap();
+    let (mean, var) = tip_estimate(&open, &prep).unwrap();
     let n = [30f64.to_radians().cos(), 30f64.to_radians().sin()];
     let sigma = (n[0] * n[0] * var[0] + n[1] * n[1] * var[1]).sqrt();
     let shallow = pressed_lattice(n[1] * mean[1] - 2.0 * sigma, 1);
@@ -433,24 +441,8 @@ fn a_pressed_tube_started_off_the_bars_warns() {
 /// rigid-body mode) has no static deflection and gets no estimate.
 #[test]
 fn the_support_inactive_estimate_takes_each_planes_modes() {
-    let closed_form = |case: &Case| {
-        let ForcingSource::Turbulence {
-            static_drag_n_per_m: q, ..
-        } = case.excitation.source
-        else {
-            unreachable!()
-        };
-        let t = &case.tube;
-        let (l, x) = (t.length_m(), t.node_x_m[TIP]);
-        q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * t.youngs_modulus_pa * t.section.second_moment_m4)
-    };
-    let estimate = |case: &Case| {
-        let prep = simulation::prepare(case).unwrap();
-        let b = &prep.basis;
-        let span = case.excitation.span_m;
-        let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
-        timestep::support_inactive_estimate(case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP)
-    };
+    let closed_form = tip_static_deflection;
+    let estimate = |case: &Case| tip_estimate(case, &simulation::prepare(case).unwrap());
     let case = pressed_lattice(1e-5, 1);
     let (_, var_free) = estimate(&case).unwrap();
     let mut held = case.clone();
@@ -493,10 +485,8 @@ fn the_variance_estimate_is_the_spectral_integral_of_the_response() {
     let case = pressed_lattice(1e-5, 1);
     let prep = simulation::prepare(&case).unwrap();
     let b = &prep.basis;
-    let span = case.excitation.span_m;
-    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
-    let (g_lift, g_drag) = (g(Dof::Uy), g(Dof::Uz));
-    let (_, var) = timestep::support_inactive_estimate(&case, b, &g_lift, &g_drag, &prep.zeta, TIP).unwrap();
+    let (g_lift, g_drag) = participations(&case, b);
+    let (_, var) = tip_estimate(&case, &prep).unwrap();
     let ForcingSource::Turbulence {
         lift: Some(spectrum), ..
     } = &case.excitation.source
@@ -547,10 +537,7 @@ fn a_clearance_in_units_of_d_rsi_is_classified_against_the_estimate() {
     let mut case = pressed_lattice(1e-5, 1);
     case.supports[0].clearance_over_d_rsi = vec![Some(x); 4];
     let prep = simulation::prepare(&case).unwrap();
-    let b = &prep.basis;
-    let span = case.excitation.span_m;
-    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
-    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP).unwrap();
+    let (mean, var) = tip_estimate(&case, &prep).unwrap();
     let d_rsi = (mean[0].powi(2) + mean[1].powi(2) + var[0] + var[1]).sqrt();
     let c = x * d_rsi;
     let margin = [30.0f64, 150.0, 210.0, 330.0]
@@ -584,10 +571,7 @@ fn a_drilled_hole_pressed_by_the_static_drag_takes_half_the_contact_steps() {
     case.supports[0].geometry = SupportGeometry::DrilledHole { clearance_m: 1e-5 };
     case.supports[0].model = ContactModel::Point;
     let prep = simulation::prepare(&case).unwrap();
-    let b = &prep.basis;
-    let span = case.excitation.span_m;
-    let g = |d| modal::modal_participation(b, &fretsim_core::beam::line_load_vector(&case.tube, span.0, span.1, d));
-    let (mean, var) = timestep::support_inactive_estimate(&case, b, &g(Dof::Uy), &g(Dof::Uz), &prep.zeta, TIP).unwrap();
+    let (mean, var) = tip_estimate(&case, &prep).unwrap();
     let p = &prep.time_step.pressed;
     assert_eq!(p.len(), 1);
     assert_eq!(p[0].pressed, vec![true]);

@@ -1517,12 +1517,11 @@ fn summarise(
             let name = &supports[p.support].name;
             let ratios: Vec<f64> = supports[p.support].bars.iter().map(|b| b.total.contact_ratio).collect();
             // the step with this support's contacts at the full steps
-            let tag = format!("support {name:?},");
             let fine = prep
                 .time_step
                 .scales
                 .iter()
-                .filter(|t| t.kind == timestep::ScaleKind::Contact && t.what.starts_with(&tag))
+                .filter(|t| t.support == Some(p.support))
                 .map(|t| t.time_scale_s / timestep::STEPS_PER_CONTACT)
                 .fold(prep.dt_s, f64::min);
             if let Some(w) = pressed_contact_opened(p, name, &ratios, fine) {

@@ -154,6 +154,10 @@ pub struct TimeScale {
     pub time_scale_s: f64,
     /// Steps per time scale.
     pub steps: f64,
+    /// The support of a contact scale (index in the case); `None` for the
+    /// others.
+    #[serde(skip)]
+    pub support: Option<usize>,
 }
 
 impl std::fmt::Display for TimeScale {
@@ -476,6 +480,7 @@ fn scales_of(
             what: format!("highest retained mode, {f_max:.1} Hz"),
             time_scale_s: 1.0 / f_max,
             steps: STEPS_PER_HIGHEST_PERIOD,
+            support: None,
         });
     }
     let flexural: Vec<bool> = basis
@@ -513,6 +518,7 @@ fn scales_of(
                         ),
                         time_scale_s: t,
                         steps,
+                        support: Some(si),
                     });
                 }
             }
@@ -555,6 +561,7 @@ fn scales_of(
                 what: format!("{what}: modes up to {f:.1} Hz carry {} %", RESPONSE_SHARE * 100.0),
                 time_scale_s: 1.0 / f,
                 steps: STEPS_PER_PERIOD,
+                support: None,
             });
         }
     }
@@ -567,6 +574,7 @@ fn scales_of(
             what: format!("excitation.max_frequency_hz = {f} Hz"),
             time_scale_s: 1.0 / f,
             steps: STEPS_PER_FORCING_PERIOD,
+            support: None,
         }),
         ForcingSource::History(h) => {
             let dt_min = h
@@ -581,6 +589,7 @@ fn scales_of(
                     what: "smallest sample interval of the force history".into(),
                     time_scale_s: dt_min,
                     steps: 1.0,
+                    support: None,
                 });
             }
         }
@@ -703,6 +712,7 @@ mod tests {
             what: "support \"tip\", point contact K".into(),
             time_scale_s: 2.472e-4,
             steps: 10.0,
+            support: Some(0),
         };
         assert_eq!(
             s.to_string(),

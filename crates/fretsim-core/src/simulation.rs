@@ -219,6 +219,12 @@ fn group_by_plane(basis: ModalBasis, ja: Vec<f64>, zeta: Vec<f64>) -> (ModalBasi
 
 /// Modal basis, damping, time step and forcing participation.
 pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
+    prepare_with(case, true)
+}
+
+/// [`prepare`], with the coarser step of pressed supports allowed or not
+/// ([`timestep::choose`]).
+fn prepare_with(case: &Case, pressed_step: bool) -> Result<Prepared, SimulationError> {
     let mut warnings = Vec::new();
     let (basis, joint_acceptances) = modes_of(case, None)?;
     let nm = basis.n_modes();
@@ -248,7 +254,7 @@ pub fn prepare(case: &Case) -> Result<Prepared, SimulationError> {
         &basis,
         &crate::beam::line_load_vector(&case.tube, span.0, span.1, Dof::Uz),
     );
-    let time_step = timestep::choose(case, &basis, &g_lift, &g_drag, &zeta);
+    let time_step = timestep::choose(case, &basis, &g_lift, &g_drag, &zeta, pressed_step);
     let dt_s = time_step.dt_s;
     if !(dt_s.is_finite() && dt_s > 0.0) {
         return Err(SimulationError::Setting {
@@ -810,12 +816,13 @@ pub fn apply_clearance_ratios(case: &mut Case, d_rsi_m: &[f64]) -> Result<(), Si
     Ok(())
 }
 
-/// The warning for a support that the accuracy rule took as pressed by
-/// its static load ([`timestep::PressedSupport`]) when a surface's contact
-/// ratio over the analysed record (`contact_ratio`, per surface) says
-/// otherwise: a pressed surface out of contact at some step, or a clear one
-/// touched; `fine_dt_s` is the step that would resolve its impacts.
-/// `None` when the run bore the classification out.
+/// Why the pressed step of a support that the accuracy rule took as pressed
+/// by its static load ([`timestep::PressedSupport`]) does not hold, when a
+/// surface's contact ratio over the analysed record (`contact_ratio`, per
+/// surface) says otherwise: a pressed surface out of contact at some step,
+/// or a clear one touched; `fine_dt_s` is the step that resolves its
+/// impacts, at which [`run`] repeats the run. `None` when the run bore the
+/// classification out.
 pub fn pressed_contact_opened(
     p: &timestep::PressedSupport,
     name: &str,
@@ -840,7 +847,7 @@ pub fn pressed_contact_opened(
         return None;
     }
     Some(format!(
-        "support {name:?} was taken as pressed by its static load (margin {:.1} sigma of the support-inactive response), so the accuracy rule took {} steps per contact time scale instead of {}; but {}: contacts opened or closed at half the steps an impact needs; rerun with solver.dt_s = {fine_dt_s:.4e} s, or check with fretsim converge",
+        "support {name:?} was taken as pressed by its static load (margin {:.1} sigma of the support-inactive response), with {} steps per contact time scale instead of {}; but {}: the run was repeated at the impact step, dt = {fine_dt_s:.4e} s",
         p.margin_sigma,
         timestep::STEPS_PER_PRESSED_CONTACT,
         timestep::STEPS_PER_CONTACT,
@@ -914,6 +921,14 @@ pub struct SolverSummary {
     pub impact_max_duration_s: f64,
     /// The estimated peak memory of the run (bytes), [`crate::memory`].
     pub memory_estimate_bytes: u64,
+    /// Why the run was repeated at the impact step: a support that the
+    /// accuracy rule took as pressed by its static load had a contact open,
+    /// or a clear surface touched, at the pressed step
+    /// ([`pressed_contact_opened`]). The figures are those of the repeat,
+    /// with every contact at [`timestep::STEPS_PER_CONTACT`]. Absent when
+    /// the pressed step held.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pressed_step_rejected: Option<String>,
     /// Wall time (s), filled by the caller.
     pub wall_s: f64,
 }
@@ -1286,17 +1301,40 @@ fn nonlinear_run(
 }
 
 /// Run a case: linear support-inactive run and nonlinear run, statistics.
+///
+/// When the accuracy rule took a support as pressed by its static load and
+/// a contact opened there after all, the run is repeated with every contact
+/// at the impact step, and [`SolverSummary::pressed_step_rejected`] says
+/// why.
 pub fn run(
     case: &Case,
     options: RunOptions,
     observer: &mut (dyn Observer + Send),
+) -> Result<SimulationResult, SimulationError> {
+    let first = run_with(case, options, observer, true)?;
+    let Some(why) = first.solver.pressed_step_rejected.clone() else {
+        return Ok(first);
+    };
+    // a pressed contact opened: the whole run again, every contact at the
+    // impact step (the forcing records too, synthesised for that step)
+    let mut again = run_with(case, options, observer, false)?;
+    again.solver.pressed_step_rejected = Some(why);
+    Ok(again)
+}
+
+/// [`run`], with the pressed step allowed or not ([`timestep::choose`]).
+fn run_with(
+    case: &Case,
+    options: RunOptions,
+    observer: &mut (dyn Observer + Send),
+    pressed_step: bool,
 ) -> Result<SimulationResult, SimulationError> {
     let limit = options.memory_limit_bytes;
     MemoryEstimate::of_modes(case)
         .check(limit)
         .map_err(SimulationError::Memory)?;
     observer.on_phase(PHASE_MODES);
-    let prep = prepare(case)?;
+    let prep = prepare_with(case, pressed_step)?;
     let memory = MemoryEstimate::of_run(case, prep.n_steps, options.threads);
     memory.check(limit).map_err(SimulationError::Memory)?;
     observer.on_phase(PHASE_FORCING);
@@ -1511,7 +1549,9 @@ fn summarise(
         }
     }
     // a support the time step took as pressed whose contact opened after
-    // all (its contacts then had half the steps an impact needs)
+    // all (its contacts then had half the steps an impact needs): [`run`]
+    // repeats the run at the impact step
+    let mut rejected = Vec::new();
     if prep.time_step.rule == "accuracy" {
         for p in &prep.time_step.pressed {
             let name = &supports[p.support].name;
@@ -1525,7 +1565,7 @@ fn summarise(
                 .map(|t| t.time_scale_s / timestep::STEPS_PER_CONTACT)
                 .fold(prep.dt_s, f64::min);
             if let Some(w) = pressed_contact_opened(p, name, &ratios, fine) {
-                warnings.push(w);
+                rejected.push(w);
             }
         }
     }
@@ -1601,6 +1641,7 @@ fn summarise(
             max_coulomb_sweeps: nl.max_coulomb_sweeps,
             impact_max_duration_s: prep.impact_max_duration_s,
             memory_estimate_bytes: memory.total_bytes(),
+            pressed_step_rejected: (!rejected.is_empty()).then(|| rejected.join("; ")),
             wall_s: 0.0,
         },
         energy: nl.energy,

@@ -51,8 +51,9 @@
 //!    uncoupled) and the margin `m` = [`PRESSED_MARGIN_SIGMA`]. A clearance
 //!    in units of `d_rsi` is taken against the estimate
 //!    `d_rsi^2 = |u_s|^2 + sigma_y^2 + sigma_z^2`, so that the step does not
-//!    depend on the record. A run whose pressed contact opens after all is
-//!    reported (a warning in summary.json). This holds for force-balance friction
+//!    depend on the record. A run whose pressed contact opens after all (or
+//!    whose clear surface is touched) is repeated at the impact step
+//!    ([`crate::simulation::run`]). This holds for force-balance friction
 //!    with the distributed or point contact; other supports keep
 //!    [`STEPS_PER_CONTACT`] (spring-damper friction is measurably biased at
 //!    the coarser step, and the velocity-limited law's force solve then
@@ -86,7 +87,15 @@ pub const STEPS_PER_PRESSED_CONTACT: f64 = 5.0;
 /// Margin, in standard deviations of the support-inactive response along a
 /// surface's normal, by which the static deflection must pass the surface's
 /// clearance for it to count as pressed (or stay short of it, clear).
-pub const PRESSED_MARGIN_SIGMA: f64 = 4.0;
+///
+/// The support-inactive response overstates the pressed tube's: the
+/// contact stiffens the tube at the support. On the HWD05 cantilever the
+/// tube stays in full contact at 1.9 sigma (C/d_rsi = 0.36, every width
+/// and the single-point model, 4 seeds of 5 s) and lifts off at 0.51,
+/// where the static deflection no longer reaches the bars. A run whose
+/// contact opens after all is repeated at the impact step, so the margin
+/// sets the cost of a wrong guess, not the accuracy.
+pub const PRESSED_MARGIN_SIGMA: f64 = 1.5;
 /// Share of the support response (static flexibility and turbulence
 /// variance) that the modes up to the response frequency must carry.
 pub const RESPONSE_SHARE: f64 = 0.99;
@@ -600,8 +609,23 @@ fn scales_of(
 
 /// The time step of `case` (s): an explicit `solver.dt_s`, or the step of
 /// its `solver.dt_rule` (module docs).
-pub fn choose(case: &Case, basis: &ModalBasis, g_lift: &[f64], g_drag: &[f64], zeta: &[f64]) -> TimeStepChoice {
-    let pressed = pressed_supports(case, basis, g_lift, g_drag, zeta);
+///
+/// With `pressed_step` false no support counts as pressed (every contact
+/// gets [`STEPS_PER_CONTACT`]): the step of a run whose pressed contact
+/// opened after all.
+pub fn choose(
+    case: &Case,
+    basis: &ModalBasis,
+    g_lift: &[f64],
+    g_drag: &[f64],
+    zeta: &[f64],
+    pressed_step: bool,
+) -> TimeStepChoice {
+    let pressed = if pressed_step {
+        pressed_supports(case, basis, g_lift, g_drag, zeta)
+    } else {
+        Vec::new()
+    };
     let scales = scales_of(case, basis, g_lift, g_drag, zeta, &pressed);
     let paper = scales.iter().find(|s| s.kind == ScaleKind::HighestMode).cloned();
     let dt_paper_s = paper.as_ref().map_or(f64::INFINITY, TimeScale::dt_s);
@@ -927,7 +951,7 @@ mod tests {
         let z = [0.01; 6];
         let scales = time_scales(&case, &b, &[0.5; 6], &[0.5; 6], &z);
         assert!(scales.iter().all(|s| s.kind != ScaleKind::HighestMode), "{scales:?}");
-        let c = choose(&case, &b, &[0.5; 6], &[0.5; 6], &z);
+        let c = choose(&case, &b, &[0.5; 6], &[0.5; 6], &z, true);
         assert_eq!(c.dt_paper_s, f64::INFINITY);
         // the contact still has a duration: three rigid modes of phi = 1
         // in y move a mass 1 / (3 phi^2) = 1/3 kg on the point contact

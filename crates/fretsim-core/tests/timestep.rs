@@ -381,12 +381,15 @@ fn a_tube_pressed_into_the_lattice_by_its_static_drag_takes_half_the_contact_ste
     assert!(prep.time_step.pressed.is_empty(), "{:?}", prep.time_step.pressed);
     let lim = prep.time_step.limit.as_ref().unwrap();
     assert_eq!((lim.kind, lim.steps), (ScaleKind::Contact, STEPS_PER_CONTACT));
-    // pressed, but by 2 sigma only: not pressed enough
+    // pressed, but by less than the margin: not pressed enough; by a little
+    // more, pressed
     let (mean, var) = tip_estimate(&open, &prep).unwrap();
     let n = [30f64.to_radians().cos(), 30f64.to_radians().sin()];
     let sigma = (n[0] * n[0] * var[0] + n[1] * n[1] * var[1]).sqrt();
-    let shallow = pressed_lattice(n[1] * mean[1] - 2.0 * sigma, 1);
+    let shallow = pressed_lattice(n[1] * mean[1] - 0.95 * PRESSED_MARGIN_SIGMA * sigma, 1);
     assert!(simulation::prepare(&shallow).unwrap().time_step.pressed.is_empty());
+    let enough = pressed_lattice(n[1] * mean[1] - 1.05 * PRESSED_MARGIN_SIGMA * sigma, 1);
+    assert_eq!(simulation::prepare(&enough).unwrap().time_step.pressed.len(), 1);
     // every bar clear (by far): nothing pressed, nothing to relax
     let wide = pressed_lattice(10.0 * static_z, 1);
     assert!(simulation::prepare(&wide).unwrap().time_step.pressed.is_empty());
@@ -394,7 +397,8 @@ fn a_tube_pressed_into_the_lattice_by_its_static_drag_takes_half_the_contact_ste
 
 /// The run-time check of the classification: a pressed surface out of
 /// contact for part of the record, or a clear one touched, is reported with
-/// the step that resolves impacts; a run that bears it out is not.
+/// the step that resolves impacts (the step of the repeat); a run that
+/// bears it out is not.
 #[test]
 fn a_pressed_support_whose_contact_opens_is_reported() {
     let p = PressedSupport {
@@ -405,17 +409,18 @@ fn a_pressed_support_whose_contact_opens_is_reported() {
     assert!(simulation::pressed_contact_opened(&p, "tip", &[1.0, 1.0, 0.0, 0.0], 2e-5).is_none());
     let w = simulation::pressed_contact_opened(&p, "tip", &[1.0, 0.97, 0.0, 0.0], 2e-5).unwrap();
     assert!(w.contains("surface 1 pressed but in contact 97.0000 %"), "{w}");
-    assert!(w.contains("solver.dt_s = 2.0000e-5 s"), "{w}");
+    assert!(w.contains("dt = 2.0000e-5 s"), "{w}");
     let w = simulation::pressed_contact_opened(&p, "tip", &[1.0, 1.0, 0.0, 1e-4], 2e-5).unwrap();
     assert!(w.contains("surface 3 clear but touched"), "{w}");
 }
 
 /// The check at work on a run: the pressed lattice started at rest
 /// undeflected, with no transient, falls into the V during the analysed
-/// record, so its pressed bars are out of contact at first; the run warns
-/// and names the step of the impacting rule.
+/// record, so its pressed bars are out of contact at first. The run is
+/// repeated at the impact step and says why; its figures are those of the
+/// case run at that step from the start (an explicit `solver.dt_s`).
 #[test]
-fn a_pressed_tube_started_off_the_bars_warns() {
+fn a_pressed_tube_started_off_the_bars_is_repeated_at_the_impact_step() {
     let mut case = pressed_lattice(2e-6, 2);
     case.solver.initial_state = fretsim_core::case::InitialState::Rest;
     case.solver.transient_s = 0.0;
@@ -424,14 +429,33 @@ fn a_pressed_tube_started_off_the_bars_warns() {
     assert_eq!(prep.time_step.pressed.len(), 1);
     let fine = prep.time_step.limit.as_ref().unwrap().time_scale_s / STEPS_PER_CONTACT;
     let r = simulation::run(&case, RunOptions::default(), &mut NoObserver).unwrap();
-    let w: Vec<&String> = r
-        .warnings
-        .iter()
-        .filter(|w| w.contains("was taken as pressed"))
-        .collect();
-    assert_eq!(w.len(), 1, "{:?}", r.warnings);
-    assert!(w[0].contains("surface 0 pressed but in contact"), "{}", w[0]);
-    assert!(w[0].contains(&format!("solver.dt_s = {fine:.4e} s")), "{}", w[0]);
+    let why = r
+        .solver
+        .pressed_step_rejected
+        .as_deref()
+        .expect("the pressed step rejected");
+    assert!(why.contains("surface 0 pressed but in contact"), "{why}");
+    assert!(why.contains(&format!("dt = {fine:.4e} s")), "{why}");
+    assert!(
+        (r.solver.dt_s - fine).abs() <= 1e-12 * fine,
+        "{} s, not {fine} s",
+        r.solver.dt_s
+    );
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("was taken as pressed")),
+        "{:?}",
+        r.warnings
+    );
+    let mut explicit = case.clone();
+    explicit.solver.dt_s = Some(r.solver.dt_s);
+    let e = simulation::run(&explicit, RunOptions::default(), &mut NoObserver).unwrap();
+    assert!(e.solver.pressed_step_rejected.is_none());
+    assert_eq!(e.solver.steps, r.solver.steps);
+    for (a, b) in r.supports[0].bars.iter().zip(&e.supports[0].bars) {
+        assert_eq!(a.total.contact_ratio, b.total.contact_ratio);
+        assert_eq!(a.total.rms_impact_force_n, b.total.rms_impact_force_n);
+        assert_eq!(a.total.normal_work_rate_w, b.total.normal_work_rate_w);
+    }
 }
 
 /// The estimate takes each plane's own modes: with the lift-plane

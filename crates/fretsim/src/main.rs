@@ -680,6 +680,9 @@ fn run(path: &Path, out: &Path, threads: usize, quiet: bool, memory_limit: u64) 
     for w in &result.warnings[printed..] {
         eprintln!("warning: {w}");
     }
+    if let (Some(why), false) = (&result.solver.pressed_step_rejected, quiet) {
+        eprintln!("note: {why}");
+    }
     if !quiet {
         print_table(case, &result, out);
     }

@@ -30,6 +30,9 @@ pub struct ConvergeOptions<'a> {
     pub resume: bool,
     /// No progress bar.
     pub quiet: bool,
+    /// Memory limit of the whole command (bytes), shared by the runs at a
+    /// time ([`SweepOptions::memory_limit_bytes`]).
+    pub memory_limit_bytes: u64,
 }
 
 /// The time steps of a check: the case's, half of it, and the paper's.
@@ -119,6 +122,7 @@ pub fn converge(o: ConvergeOptions<'_>) -> Result<bool> {
             quiet: o.quiet,
             plot: false,
             check_dt: None,
+            memory_limit_bytes: o.memory_limit_bytes,
         },
     )?;
     let n = seeds.len();

@@ -88,6 +88,7 @@ pub fn coupled_curves(
     case_path: &Path,
     out: &Path,
     quiet: bool,
+    memory_limit_bytes: u64,
 ) -> Result<(String, Vec<WearCurve>)> {
     let coupled = settings.coupled.clone().context("coupled settings")?;
     let loaded = fretsim_io::load_case(case_path).with_context(|| format!("case {}", case_path.display()))?;
@@ -198,7 +199,11 @@ pub fn coupled_curves(
             let mut case = base.clone();
             case.seed = seed;
             set_clearances(&mut case, si, c);
-            let res = simulation::run(&case, RunOptions::default(), &mut NoObserver)
+            let options = RunOptions {
+                threads: 1,
+                memory_limit_bytes,
+            };
+            let res = simulation::run(&case, options, &mut NoObserver)
                 .with_context(|| format!("the run at clearances {c:?} m, seed {seed}"))?;
             let s = &res.supports[si];
             let add = |sum: &mut [f64; 3], t: &fretsim_core::stats::TypeStats| {

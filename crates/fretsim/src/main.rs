@@ -131,6 +131,9 @@ enum Command {
         /// The finer time step of --check-dt: half the point's step, or HWD05's.
         #[arg(long, value_enum, default_value_t = sweep::Reference::Half, requires = "check_dt")]
         check_reference: sweep::Reference,
+        /// Memory limit of the whole command, in GB (1e9 bytes): each of the runs at a time may take its share (the limit divided by --jobs); a run whose estimated peak memory exceeds it fails before anything is allocated.
+        #[arg(long, value_name = "GB", default_value_t = DEFAULT_MEMORY_LIMIT_GB, value_parser = memory_limit_gb)]
+        memory_limit_gb: f64,
     },
     /// Check the time step: run the case for N seeds at its dt and at dt/2 (and with --paper at HWD05's dt), and compare each statistic's change with its seed spread (converged when within 2 standard errors). Writes DIR/converge.json and the runs' tables; exits 1 when not converged.
     Converge {
@@ -154,6 +157,9 @@ enum Command {
         /// No progress bar and no table.
         #[arg(long)]
         quiet: bool,
+        /// Memory limit of the whole command, in GB (1e9 bytes): each of the runs at a time may take its share (the limit divided by --jobs); a run whose estimated peak memory exceeds it fails before anything is allocated.
+        #[arg(long, value_name = "GB", default_value_t = DEFAULT_MEMORY_LIMIT_GB, value_parser = memory_limit_gb)]
+        memory_limit_gb: f64,
     },
     /// Draw the figures of a study from DIR/ensemble.csv into DIR/plots/ (PNG and SVG): against C_r/d_rsi, the dimensionless r.m.s. impact force, contact ratio, normal work rate and contact pressure, one panel per contact type (total, segment, edge, point), one curve per variant (and value of any axis other than the clearance), the seed spread as a band.
     Plot {
@@ -185,6 +191,9 @@ enum Command {
         /// No progress and no summary lines.
         #[arg(long)]
         quiet: bool,
+        /// Memory limit of the whole command, in GB (1e9 bytes): each of the runs at a time may take its share (the limit divided by --jobs); a run whose estimated peak memory exceeds it fails before anything is allocated.
+        #[arg(long, value_name = "GB", default_value_t = DEFAULT_MEMORY_LIMIT_GB, value_parser = memory_limit_gb)]
+        memory_limit_gb: f64,
     },
     /// Combine the output directories of a sharded sweep into DIR: copy the summaries and build the tables of the whole study.
     Merge {
@@ -268,6 +277,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             check_dt,
             check_points,
             check_reference,
+            memory_limit_gb,
         } => sweep::sweep(sweep::SweepOptions {
             study: &study,
             out: &out,
@@ -280,6 +290,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 points: check_points,
                 reference: check_reference,
             }),
+            memory_limit_bytes: limit_bytes(memory_limit_gb),
         }),
         Command::Plot {
             dir,
@@ -303,11 +314,13 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             jobs,
             quiet,
+            memory_limit_gb,
         } => wear::wear(wear::WearOptions {
             wear_file: &wear_file,
             out: &out,
             jobs,
             quiet,
+            memory_limit_bytes: limit_bytes(memory_limit_gb),
         }),
         Command::Converge {
             case,
@@ -317,6 +330,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             jobs,
             resume,
             quiet,
+            memory_limit_gb,
         } => {
             let converged = converge::converge(converge::ConvergeOptions {
                 case: &case,
@@ -326,6 +340,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 jobs,
                 resume,
                 quiet,
+                memory_limit_bytes: limit_bytes(memory_limit_gb),
             })?;
             if !converged {
                 std::process::exit(1);

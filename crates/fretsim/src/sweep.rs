@@ -68,6 +68,10 @@ pub struct SweepOptions<'a> {
     pub quiet: bool,
     /// After the sweep, check the time step on some of its points.
     pub check_dt: Option<CheckDt>,
+    /// Memory limit of the whole command (bytes): each of the `jobs` runs
+    /// at a time may take its share, and a run whose estimated peak
+    /// exceeds that fails before it allocates (a failed job).
+    pub memory_limit_bytes: u64,
 }
 
 /// The reference of `--check-dt`.
@@ -114,7 +118,14 @@ fn finished(summary: &Path, case: &serde_json::Value) -> bool {
 }
 
 /// Run one job (or skip it when resuming and it is finished).
-fn run_job(study: &Study, record: &StudyRecord, job: &Job, out: &Path, resume: bool) -> Result<Outcome> {
+fn run_job(
+    study: &Study,
+    record: &StudyRecord,
+    job: &Job,
+    out: &Path,
+    resume: bool,
+    memory_limit_bytes: u64,
+) -> Result<Outcome> {
     let dir = out.join(record.job_dir(job));
     let summary = dir.join("summary.json");
     let loaded = study.case(job.point, job.seed)?;
@@ -124,7 +135,11 @@ fn run_job(study: &Study, record: &StudyRecord, job: &Job, out: &Path, resume: b
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let t0 = Instant::now();
-    let mut result = simulation::run(&loaded.case, RunOptions::default(), &mut NoObserver)?;
+    let options = RunOptions {
+        threads: 1,
+        memory_limit_bytes,
+    };
+    let mut result = simulation::run(&loaded.case, options, &mut NoObserver)?;
     result.solver.wall_s = t0.elapsed().as_secs_f64();
     let doc = output::summary_json(
         &result,
@@ -229,6 +244,8 @@ pub fn run_study(study: &Study, o: &SweepOptions<'_>) -> Result<StudyRun> {
         .with_context(|| format!("cannot create output directory {}", o.out.display()))?;
     write_json(&o.out.join("study.json"), &serde_json::to_value(&record)?)?;
 
+    // each run at a time gets its share of the command's memory
+    let per_run = o.memory_limit_bytes / threads as u64;
     let t0 = Instant::now();
     let pb = progress_bar(jobs.len(), o.quiet);
     let (done, failed, skipped) = (AtomicUsize::new(0), AtomicUsize::new(0), AtomicUsize::new(0));
@@ -251,7 +268,7 @@ pub fn run_study(study: &Study, o: &SweepOptions<'_>) -> Result<StudyRun> {
             .with_max_len(1)
             .map(|job| {
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_job(study, &record, job, o.out, o.resume)
+                    run_job(study, &record, job, o.out, o.resume, per_run)
                 }));
                 let outcome = match r {
                     Ok(Ok(x)) => x,

@@ -25,6 +25,10 @@ pub struct WearOptions<'a> {
     pub jobs: Option<usize>,
     /// No progress and no summary lines.
     pub quiet: bool,
+    /// Memory limit of the whole command (bytes): shared by the study's
+    /// runs at a time ([`sweep::SweepOptions::memory_limit_bytes`]); each
+    /// run of the coupled mode (one at a time) may take all of it.
+    pub memory_limit_bytes: u64,
 }
 
 /// The wear curves of a wear file and its output directory, for the plot of
@@ -51,6 +55,7 @@ pub fn wear_curves(o: &WearOptions<'_>) -> Result<(wear::WearSettings, Option<St
                 plot: false,
                 quiet: o.quiet,
                 check_dt: None,
+                memory_limit_bytes: o.memory_limit_bytes,
             })
             .with_context(|| format!("the study {} of the wear file", p.display()))?;
             Some(dir)
@@ -61,7 +66,8 @@ pub fn wear_curves(o: &WearOptions<'_>) -> Result<(wear::WearSettings, Option<St
     if let Source::Case(case) = &settings.source {
         std::fs::create_dir_all(o.out)
             .with_context(|| format!("cannot create output directory {}", o.out.display()))?;
-        let (support, curves) = coupled::coupled_curves(&settings, case, o.out, o.quiet).with_context(context)?;
+        let (support, curves) =
+            coupled::coupled_curves(&settings, case, o.out, o.quiet, o.memory_limit_bytes).with_context(context)?;
         return Ok((settings, Some(support), curves));
     }
     let (support, data) = wear::read_source(&settings, study_dir.as_deref()).with_context(context)?;

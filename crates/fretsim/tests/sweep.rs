@@ -524,3 +524,55 @@ fn bad_studies_exit_2_naming_the_field_before_anything_runs() {
         assert_eq!(o.status.code(), Some(2), "--shard {shard}");
     }
 }
+
+/// `--memory-limit-gb` is the whole command's: each of the `--jobs` runs at
+/// a time gets its share. With a limit of 1.5 times the largest estimate
+/// of the study's runs, two at a time (0.75 each) refuse that run before
+/// it allocates anything, and one at a time runs it.
+#[test]
+fn the_memory_limit_is_shared_by_the_jobs_at_a_time() {
+    let dir = scratch("memory");
+    let study = write_study(&dir, &study_text("[1]", 0.05));
+    let full = dir.join("full");
+    ok(&sweep(&study, &full, &["--quiet", "--no-plot", "--jobs", "1"]));
+    let estimates: Vec<(String, f64)> = ["p0000", "p0001", "p0002", "p0003"]
+        .iter()
+        .map(|p| {
+            let s = summary(&full, p, "1");
+            (p.to_string(), s["solver"]["memory_estimate_bytes"].as_f64().unwrap())
+        })
+        .collect();
+    let largest = estimates.iter().map(|e| e.1).fold(0.0, f64::max);
+    assert!(largest > 1e5, "{estimates:?}");
+    let limit_gb = format!("{:e}", 1.5 * largest / 1e9);
+
+    let two = dir.join("two");
+    let o = sweep(
+        &study,
+        &two,
+        &["--quiet", "--no-plot", "--jobs", "2", "--memory-limit-gb", &limit_gb],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let failed = read_csv(&two.join("failures.csv"));
+    let refused: Vec<&str> = estimates
+        .iter()
+        .filter(|e| e.1 > 0.75 * largest)
+        .map(|e| e.0.as_str())
+        .collect();
+    assert_eq!(
+        failed.iter().map(|f| f["point"].as_str()).collect::<Vec<_>>(),
+        refused,
+        "{failed:?}"
+    );
+    for f in &failed {
+        assert!(f["message"].contains("above the limit of"), "{}", f["message"]);
+    }
+
+    let one = dir.join("one");
+    ok(&sweep(
+        &study,
+        &one,
+        &["--quiet", "--no-plot", "--jobs", "1", "--memory-limit-gb", &limit_gb],
+    ));
+    assert_eq!(read_csv(&one.join("failures.csv")).len(), 0);
+}

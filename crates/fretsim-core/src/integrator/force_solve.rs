@@ -1,0 +1,494 @@
+//! The pseudo-force solve of one step (HWD05 Sect. 2.3): the fixed-point
+//! iteration `f = F(u* + G f)` on the contact DOFs with its a-posteriori
+//! convergence test, the free-flight step, and the Aitken and Newton
+//! fallbacks (module docs of [`super`]).
+
+use super::SupportContact;
+
+/// `gf = G f` on the active DOFs, from the columns of G whose force is
+/// non-zero (out of contact, nothing to do).
+#[inline]
+pub(super) fn flex_times(cols: &[f64], ranges: &[(usize, usize)], active: &[usize], f: &[f64], gf: &mut [f64]) {
+    let na = active.len();
+    gf.iter_mut().for_each(|x| *x = 0.0);
+    for (j, (&b, &(lo, hi))) in active.iter().zip(ranges).enumerate() {
+        let fj = f[b];
+        if fj != 0.0 {
+            for (g, c) in gf[lo..hi].iter_mut().zip(&cols[j * na + lo..j * na + hi]) {
+                *g += c * fj;
+            }
+        }
+    }
+}
+
+/// Whether the shape rows (`shapes[c * nm..]`, one per contact DOF) of the
+/// `active` DOFs are linearly dependent: more DOFs than modes, or a
+/// singular value of the row-normalised matrix (rows of metres and of
+/// radians per unit modal coordinate) at round-off, below 1e-12 of the
+/// largest. (Rows of nearby nodes are ill-conditioned, not singular: six
+/// modes per plane over the six bending DOFs of three nodes 20.6 mm apart
+/// give a smallest singular value of 1.5e-11, and the force solve
+/// converges there.)
+pub(super) fn rank_deficient(shapes: &[f64], nm: usize, active: &[usize]) -> bool {
+    let na = active.len();
+    if na == 0 {
+        return false;
+    }
+    if na > nm {
+        return true;
+    }
+    let m = nalgebra::DMatrix::from_fn(na, nm, |i, j| {
+        let row = &shapes[active[i] * nm..(active[i] + 1) * nm];
+        let n = row.iter().map(|x| x * x).sum::<f64>().sqrt();
+        row[j] / n
+    });
+    let sv = m.singular_values();
+    let top = sv.max();
+    sv.iter().any(|&x| x <= 1e-12 * top)
+}
+
+/// Fixed data of the pseudo-force loop.
+pub(super) struct PseudoForce<'a> {
+    pub(super) active: &'a [usize],
+    pub(super) inactive: &'a [usize],
+    pub(super) cols: &'a [f64],
+    pub(super) ranges: &'a [(usize, usize)],
+    pub(super) offsets: &'a [usize],
+    pub(super) two_dt: f64,
+    pub(super) tol: f64,
+    pub(super) max_iter: u32,
+    /// Converge on the motion `G f` instead of the force `f`
+    /// ([`Integrator::indeterminate_forces`]).
+    pub(super) motion_test: bool,
+    /// Contraction factor of the fixed-point iteration last measured (in
+    /// an earlier step; 1 before any), the floor of this step's estimate.
+    pub(super) contraction: f64,
+}
+
+/// How a step's force solve went.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Solve {
+    /// Fixed-point iterations (evaluations of the contact forces).
+    pub(super) iters: u32,
+    /// Newton iterations of the fallback (0 when not needed).
+    pub(super) newton: u32,
+    /// The force converged to eps_F.
+    pub(super) converged: bool,
+    /// Index of the support with the largest residual (when unconverged).
+    pub(super) worst_support: usize,
+    /// Contact work over the step (J).
+    pub(super) work: f64,
+    /// The contraction factor this step measured (its last two
+    /// fixed-point iterations; NaN with fewer than two).
+    pub(super) contraction: f64,
+}
+
+/// Largest contraction factor of the fixed-point iteration for which its
+/// a-posteriori error estimate is used (see [`fixed_point_converged`]).
+pub(super) const ESTIMATE_MAX_CONTRACTION: f64 = 0.2;
+
+/// Whether the fixed-point iterate `F(f_k)` meets the force tolerance:
+/// `dn = |F(f_k) - f_k|^2`, `fnrm = |F(f_k)|^2`, `d_prev` the `dn` of the
+/// iteration before (infinite at the first), `floor` the contraction of an
+/// earlier step. Either the change itself is within `eps_F` (Sect. 2.3), or
+/// the error bound of a contraction with factor `rho`,
+/// `|F(f_k) - f*| <= rho / (1 - rho) |F(f_k) - f_k|`, is: `rho` the larger
+/// of the measured ratio `|F(f_k) - f_k| / |f_k - f_k-1|` and the earlier
+/// step's, used only while below [`ESTIMATE_MAX_CONTRACTION`]. Same
+/// accuracy, one evaluation fewer whenever the iteration contracts fast
+/// (a stiff contact at the accuracy rule's step contracts by about 0.02 per
+/// iteration).
+#[inline]
+pub(super) fn fixed_point_converged(dn: f64, fnrm: f64, d_prev: f64, floor: f64, tol: f64) -> bool {
+    let bound = tol * tol * fnrm;
+    if dn <= bound {
+        return true;
+    }
+    if !(d_prev.is_finite() && d_prev > 0.0) {
+        // the first iteration: no contraction measured in this step
+        return false;
+    }
+    let rho = (dn / d_prev).sqrt().max(floor);
+    rho < ESTIMATE_MAX_CONTRACTION && dn * (rho / (1.0 - rho)).powi(2) <= bound
+}
+
+/// Fixed-point iterations after which a slowly contracting iteration
+/// (worse than 0.9 per iteration over three iterations) hands over to the
+/// Newton fallback.
+pub(super) const STALL_AFTER: u32 = 12;
+/// Newton iteration cap of the fallback.
+pub(super) const NEWTON_MAX: u32 = 40;
+/// Iteration cap of the Aitken-relaxed fallback.
+pub(super) const AITKEN_MAX: u32 = 100;
+
+/// A step's contact-free prediction and the scratch of its force solve:
+/// what every evaluation of the contact forces within the step needs.
+pub(super) struct Trial<'a> {
+    pub(super) u_star: &'a [f64],
+    pub(super) v_star: &'a [f64],
+    pub(super) u_try: &'a mut [f64],
+    pub(super) v_try: &'a mut [f64],
+    pub(super) gf: &'a mut [f64],
+    /// Force residual (all contact DOFs) and `G` times it (active DOFs),
+    /// for the motion test.
+    pub(super) res: &'a mut [f64],
+    pub(super) g_res: &'a mut [f64],
+}
+
+/// One evaluation of the contact forces for the iterate `f`: the contact
+/// DOFs `u* + G f`, `v* + (2/dt) G f`, and the supports' forces there into
+/// `f_out`. Returns the squared norms `|f_out - f|^2` and `|f_out|^2` over
+/// the active DOFs; with the motion test, those of `G (f_out - f)` and
+/// `G f_out`.
+#[inline]
+pub(super) fn evaluate_at(
+    p: &PseudoForce<'_>,
+    t: &mut Trial<'_>,
+    f: &[f64],
+    f_out: &mut [f64],
+    supports: &mut [SupportContact],
+) -> (f64, f64) {
+    let Trial {
+        u_star,
+        v_star,
+        u_try,
+        v_try,
+        gf,
+        res,
+        g_res,
+    } = t;
+    let two_dt = p.two_dt;
+    flex_times(p.cols, p.ranges, p.active, f, gf);
+    for (&a, &g) in p.active.iter().zip(gf.iter()) {
+        u_try[a] = u_star[a] + g;
+        v_try[a] = v_star[a] + two_dt * g;
+    }
+    for (k, s) in supports.iter_mut().enumerate() {
+        let (a, b) = (p.offsets[k], p.offsets[k + 1]);
+        s.evaluate(&u_try[a..b], &v_try[a..b], &f[a..b], two_dt, &mut f_out[a..b]);
+    }
+    if p.motion_test {
+        for &a in p.active {
+            res[a] = f_out[a] - f[a];
+        }
+        flex_times(p.cols, p.ranges, p.active, res, g_res);
+        let dn = g_res.iter().map(|g| g * g).sum();
+        flex_times(p.cols, p.ranges, p.active, f_out, g_res);
+        let fnrm = g_res.iter().map(|g| g * g).sum();
+        return (dn, fnrm);
+    }
+    let mut dn = 0.0;
+    let mut fnrm = 0.0;
+    for &a in p.active {
+        let d = f_out[a] - f[a];
+        dn += d * d;
+        fnrm += f_out[a] * f_out[a];
+    }
+    (dn, fnrm)
+}
+
+/// Whether every support is surely free at the contact-free prediction
+/// `u_star` ([`SupportContact::free_flight`], which also clears their
+/// outputs as an evaluation would).
+pub(super) fn free_flight(p: &PseudoForce<'_>, u_star: &[f64], supports: &mut [SupportContact]) -> bool {
+    supports
+        .iter_mut()
+        .enumerate()
+        .all(|(k, s)| s.free_flight(&u_star[p.offsets[k]..p.offsets[k + 1]]))
+}
+
+/// Aitken-relaxed fixed-point iteration `f <- f + w R(f)`, `R = F(f) - f`,
+/// the relaxation `w` updated from the last two residuals
+/// (`w_k+1 = -w_k R_k . (R_k+1 - R_k) / |R_k+1 - R_k|^2`): the first fallback
+/// of a fixed-point iteration that oscillates (a contraction factor below
+/// -1, e.g. friction and normal force feeding each other in a wedge). On
+/// return `f` holds the last evaluated force and `f_eval` the iterate it
+/// was evaluated at. Returns the iterations and whether it converged.
+pub(super) fn aitken(
+    p: &PseudoForce<'_>,
+    t: &mut Trial<'_>,
+    f: &mut [f64],
+    f_eval: &mut [f64],
+    supports: &mut [SupportContact],
+) -> (u32, bool) {
+    let nc = f.len();
+    let mut r_old = vec![0.0; nc];
+    let mut r_new = vec![0.0; nc];
+    let mut omega: f64 = 0.5;
+    let mut it = 0;
+    let mut converged = false;
+    while it < AITKEN_MAX {
+        it += 1;
+        let (dn, fn2) = evaluate_at(p, t, f, f_eval, supports);
+        if dn <= p.tol * p.tol * fn2 {
+            converged = true;
+            break;
+        }
+        for &a in p.active {
+            r_new[a] = f_eval[a] - f[a];
+        }
+        if it > 1 {
+            let (mut num, mut den) = (0.0, 0.0);
+            for &a in p.active {
+                let d = r_new[a] - r_old[a];
+                num += r_old[a] * d;
+                den += d * d;
+            }
+            if den > 0.0 {
+                omega = (-omega * num / den).clamp(1e-3, 1.0);
+            }
+        }
+        for &a in p.active {
+            f[a] += omega * r_new[a];
+        }
+        std::mem::swap(&mut r_old, &mut r_new);
+    }
+    // f_eval = F(f_k) and f = f_k (converged), or f = f_k + w R_k: make f
+    // the evaluated force and f_eval the iterate
+    if converged {
+        f.swap_with_slice(f_eval);
+    } else {
+        for &a in p.active {
+            f_eval[a] = f[a] - omega * r_old[a];
+            let last = f_eval[a] + r_old[a];
+            f[a] = last;
+        }
+    }
+    (it, converged)
+}
+
+/// Newton's method on the condensed contact problem `R(f) = F(f) - f = 0`
+/// (`F` the contact forces at the DOFs `u* + G f`), the fallback of a
+/// fixed-point iteration that stalls: the Jacobian `I - dF/df` by forward
+/// differences over the active DOFs (the friction memory of the supports
+/// restored around each), a backtracking line search on `|R|`. On entry
+/// `f` is the last iterate; on return `f` holds the last evaluated force
+/// `F(f_k)` and the supports' outputs are those of that evaluation.
+/// Returns the Newton iterations and whether `|R| <= eps_F |F|` was
+/// reached.
+pub(super) fn newton(
+    p: &PseudoForce<'_>,
+    t: &mut Trial<'_>,
+    f: &mut [f64],
+    f_eval: &mut [f64],
+    supports: &mut [SupportContact],
+) -> (u32, bool) {
+    let na = p.active.len();
+    let nc = f.len();
+    let mut phi = vec![0.0; nc];
+    let mut f_try = vec![0.0; nc];
+    let mut jac = nalgebra::DMatrix::<f64>::zeros(na, na);
+    let (mut dn, mut fn2) = evaluate_at(p, t, f, &mut phi, supports);
+    let mut converged = dn <= p.tol * p.tol * fn2;
+    let mut it = 0;
+    while !converged && it < NEWTON_MAX {
+        it += 1;
+        let memory: Vec<_> = supports.iter().map(|s| s.memory()).collect();
+        let restore = |sup: &mut [SupportContact]| {
+            for (s, m) in sup.iter_mut().zip(&memory) {
+                s.set_memory(m);
+            }
+        };
+        let fmax = p
+            .active
+            .iter()
+            .fold(0.0f64, |m, &a| m.max(f[a].abs()).max(phi[a].abs()));
+        for (j, &b) in p.active.iter().enumerate() {
+            let h = 1e-7 * f[b].abs().max(1e-4 * fmax).max(1e-300);
+            f_try.copy_from_slice(f);
+            f_try[b] += h;
+            restore(supports);
+            evaluate_at(p, t, &f_try, f_eval, supports);
+            for (i, &a) in p.active.iter().enumerate() {
+                let d = (f_eval[a] - phi[a]) / h;
+                jac[(i, j)] = if i == j { 1.0 - d } else { -d };
+            }
+        }
+        let rhs = nalgebra::DVector::from_fn(na, |i, _| phi[p.active[i]] - f[p.active[i]]);
+        let Some(step) = jac.clone().lu().solve(&rhs) else {
+            restore(supports);
+            break;
+        };
+        // backtracking on |R|
+        let r0 = dn.sqrt();
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..12 {
+            f_try.copy_from_slice(f);
+            for (i, &a) in p.active.iter().enumerate() {
+                f_try[a] += alpha * step[i];
+            }
+            restore(supports);
+            let (d, n2) = evaluate_at(p, t, &f_try, f_eval, supports);
+            if d.sqrt() <= (1.0 - 1e-4 * alpha) * r0 || d <= p.tol * p.tol * n2 {
+                f.copy_from_slice(&f_try);
+                phi.copy_from_slice(f_eval);
+                dn = d;
+                fn2 = n2;
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            // no descent: keep the iterate, evaluated once more so that the
+            // supports' memory is that of `f`
+            restore(supports);
+            let (d, n2) = evaluate_at(p, t, f, &mut phi, supports);
+            dn = d;
+            fn2 = n2;
+            converged = dn <= p.tol * p.tol * fn2;
+            break;
+        }
+        converged = dn <= p.tol * p.tol * fn2;
+    }
+    // on return f_eval holds the last iterate, so that F(f) - f is the
+    // residual the caller reports
+    f_eval.copy_from_slice(f);
+    f.copy_from_slice(&phi);
+    (it, converged)
+}
+
+/// The pseudo-force iteration of a step from the contact-free prediction
+/// `u*`: on return the state's contact DOFs, velocities and forces are
+/// those of the step's end. The fixed-point iteration of HWD05 Sect. 2.3
+/// first; when it stalls or reaches its cap, [`newton`] on the condensed
+/// problem. A free function over slices, so that the compiler keeps every
+/// array in registers.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn pseudo_force(
+    p: PseudoForce<'_>,
+    u_star: &[f64],
+    v_star: &mut [f64],
+    u_try: &mut [f64],
+    v_try: &mut [f64],
+    f_a: &mut [f64],
+    f_b: &mut [f64],
+    f_last: &mut [f64],
+    gf: &mut [f64],
+    scratch: (&mut [f64], &mut [f64]),
+    u_c: &mut [f64],
+    v_c: &mut [f64],
+    f_c: &mut [f64],
+    supports: &mut [SupportContact],
+) -> Solve {
+    let two_dt = p.two_dt;
+    if f_c.iter().all(|&x| x == 0.0) && free_flight(&p, u_star, supports) {
+        // free flight: no force at the start of the step (so a first
+        // iterate of zero, G f = 0) and none at the prediction: the general
+        // path's single evaluation, to the bit, without the products by G
+        for &a in p.active {
+            v_c[a] = two_dt * (u_star[a] - u_c[a]) - v_c[a];
+            u_c[a] = u_star[a];
+        }
+        f_last.iter_mut().for_each(|x| *x = 0.0);
+        for (k, s) in supports.iter_mut().enumerate() {
+            s.commit(&u_c[p.offsets[k]..p.offsets[k + 1]]);
+        }
+        return Solve {
+            iters: 1,
+            newton: 0,
+            converged: true,
+            worst_support: 0,
+            work: 0.0,
+            contraction: f64::NAN,
+        };
+    }
+    for &a in p.active {
+        // formed once per step from the Newmark relation; the difference
+        // u* - u_n is taken outside the loop so that the iterates (and
+        // force-balance sticking forces) stay exact
+        v_star[a] = two_dt * (u_star[a] - u_c[a]) - v_c[a];
+    }
+    let (mut f_old, mut f_new) = (f_a, f_b);
+    // first iterate: the force extrapolated from the last two steps where
+    // it acted at both, else the last step's force
+    for ((g, &f), &fp) in f_old.iter_mut().zip(f_c.iter()).zip(f_last.iter()) {
+        *g = if f != 0.0 && fp != 0.0 { f + (f - fp) } else { f };
+    }
+    f_last.copy_from_slice(f_c);
+    let mut iters = 0u32;
+    let mut newton_iters = 0u32;
+    let mut converged;
+    let mut history = [f64::INFINITY; 4];
+    let mut contraction = f64::NAN;
+    let mut t = Trial {
+        u_star,
+        v_star,
+        u_try,
+        v_try,
+        gf,
+        res: scratch.0,
+        g_res: scratch.1,
+    };
+    loop {
+        iters += 1;
+        let (dn, fnrm) = evaluate_at(&p, &mut t, f_old, f_new, supports);
+        let d_prev = history[3];
+        if d_prev.is_finite() && d_prev > 0.0 {
+            contraction = (dn / d_prev).sqrt();
+        }
+        converged = fixed_point_converged(dn, fnrm, d_prev, p.contraction, p.tol);
+        std::mem::swap(&mut f_old, &mut f_new);
+        if converged {
+            break;
+        }
+        history.rotate_left(1);
+        history[3] = dn;
+        // contraction worse than 0.9 per iteration over three iterations
+        let stalled = iters >= STALL_AFTER && history[3] > 0.729 * 0.729 * history[0];
+        if stalled || iters >= p.max_iter {
+            let (n, ok) = aitken(&p, &mut t, f_old, f_new, supports);
+            newton_iters = n;
+            converged = ok;
+            if !ok {
+                let (n, ok) = newton(&p, &mut t, f_old, f_new, supports);
+                newton_iters += n.max(1);
+                converged = ok;
+            }
+            break;
+        }
+    }
+    let mut worst_support = 0;
+    if !converged {
+        // the support with the largest residual, for the error message
+        let mut worst = -1.0;
+        for k in 0..supports.len() {
+            let r: f64 = (p.offsets[k]..p.offsets[k + 1])
+                .map(|a| (f_old[a] - f_new[a]).powi(2))
+                .sum();
+            if r > worst {
+                worst = r;
+                worst_support = k;
+            }
+        }
+    }
+    // forces on DOFs no mode moves do no work and are dropped
+    for &c in p.inactive {
+        f_old[c] = 0.0;
+    }
+    // f_old holds the last evaluated force; the contact DOFs consistent
+    // with it:
+    flex_times(p.cols, p.ranges, p.active, f_old, gf);
+    let mut work = 0.0;
+    for (&a, &g) in p.active.iter().zip(gf.iter()) {
+        let u_new = u_star[a] + g;
+        // contact work, trapezoidal: the exact discrete work of
+        // average-acceleration Newmark
+        work += (u_new - u_c[a]) * 0.5 * (f_old[a] + f_c[a]);
+        u_c[a] = u_new;
+        v_c[a] = v_star[a] + two_dt * g;
+    }
+    for (k, s) in supports.iter_mut().enumerate() {
+        s.commit(&u_c[p.offsets[k]..p.offsets[k + 1]]);
+    }
+    f_c.copy_from_slice(f_old);
+    Solve {
+        iters,
+        newton: newton_iters,
+        converged,
+        worst_support,
+        work,
+        contraction,
+    }
+}

@@ -166,6 +166,59 @@ fn a_stiff_contact_on_few_modes_sets_the_step_and_runs() {
     assert!(r.supports[0].total.rms_impact_force_n.is_finite() && r.supports[0].total.rms_impact_force_n > 0.0);
 }
 
+/// The warning of a step longer than the accuracy rule's: given only when
+/// the step is longer (an explicit step equal to the rule's, or within its
+/// 1e-9 of round-off, is not; the paper's step when it is the finer one is
+/// not), and naming the step's origin; a step that is not positive is an
+/// error naming `solver.dt_s`.
+#[test]
+fn a_step_longer_than_the_accuracy_rule_warns_and_names_itself() {
+    let mut case = impact_oscillator(1, 1.0e7, 5.0e-6, 2);
+    let longer = |w: &Vec<String>| w.iter().filter(|w| w.contains("larger than the accuracy rule")).count();
+    case.solver.dt_rule = DtRule::Paper;
+    let paper = simulation::prepare(&case).unwrap();
+    assert_eq!(longer(&paper.warnings), 1, "{:?}", paper.warnings);
+    let w = paper.warnings.iter().find(|w| w.contains("accuracy rule")).unwrap();
+    assert!(w.starts_with("the paper's time step"), "{w}");
+    let dt_acc = paper.time_step.dt_accuracy_s;
+    assert!(paper.dt_s > 10.0 * dt_acc);
+    for (dt, warns) in [
+        (dt_acc, 0),
+        (dt_acc * (1.0 + 1e-9), 0),
+        (dt_acc * (1.0 + 1e-6), 1),
+        (1.5 * dt_acc, 1),
+        (0.5 * dt_acc, 0),
+    ] {
+        case.solver.dt_s = Some(dt);
+        let p = simulation::prepare(&case).unwrap();
+        assert_eq!(longer(&p.warnings), warns, "dt {dt:e}: {:?}", p.warnings);
+        if warns == 1 {
+            let w = p.warnings.iter().find(|w| w.contains("accuracy rule")).unwrap();
+            assert!(w.starts_with(&format!("solver.dt_s = {dt:e} s")), "{w}");
+        }
+    }
+    // the paper's step finer than the accuracy rule's: no warning
+    case.solver.dt_s = None;
+    let mut soft = impact_oscillator(6, 1.0e5, 5.0e-6, 2);
+    soft.solver.dt_rule = DtRule::Paper;
+    let p = simulation::prepare(&soft).unwrap();
+    assert!(
+        p.dt_s < p.time_step.dt_accuracy_s,
+        "{} {}",
+        p.dt_s,
+        p.time_step.dt_accuracy_s
+    );
+    assert_eq!(longer(&p.warnings), 0, "{:?}", p.warnings);
+    for dt in [0.0, -1e-5] {
+        case.solver.dt_s = Some(dt);
+        match simulation::prepare(&case) {
+            Err(simulation::SimulationError::Setting { field, .. }) => assert_eq!(field, "solver.dt_s"),
+            Err(e) => panic!("dt {dt}: {e}"),
+            Ok(_) => panic!("dt {dt} accepted"),
+        }
+    }
+}
+
 /// Input that runs but means something else than the user thinks is
 /// reported: turbulence whose whole band lies above the synthesis cut-off
 /// (no fluctuating force at all), and a static drag that deflects the tube

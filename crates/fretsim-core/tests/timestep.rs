@@ -219,6 +219,49 @@ fn a_step_longer_than_the_accuracy_rule_warns_and_names_itself() {
     }
 }
 
+/// The turbulence synthesis cut-off: by default 1.5 times the highest
+/// retained flexural mode (docs/case-format.md), capped at the Nyquist
+/// frequency of the step, with a warning only when the user gave a cut-off
+/// above it.
+#[test]
+fn the_synthesis_cut_off_is_one_and_a_half_times_the_highest_flexural_mode_below_nyquist() {
+    use fretsim_core::modal::Plane;
+    let mut case = impact_oscillator(6, 1.0e7, 5.0e-6, 2);
+    case.solver.dt_rule = DtRule::Paper;
+    let p = simulation::prepare(&case).unwrap();
+    let f_top = p
+        .basis
+        .frequencies_hz
+        .iter()
+        .zip(&p.basis.planes)
+        .filter(|(_, pl)| matches!(pl, Plane::Y | Plane::Z))
+        .map(|(f, _)| *f)
+        .fold(0.0, f64::max);
+    // the paper's step: Nyquist = 5 f_top, above the default cut-off
+    assert!((0.5 / p.dt_s - 5.0 * f_top).abs() < 1e-9 * f_top);
+    assert!(
+        (p.max_frequency_hz - 1.5 * f_top).abs() < 1e-12 * f_top,
+        "{} {f_top}",
+        p.max_frequency_hz
+    );
+    // a step whose Nyquist frequency is f_top: capped there, silently
+    case.solver.dt_s = Some(0.5 / f_top);
+    let p = simulation::prepare(&case).unwrap();
+    let nyquist = 0.5 / p.dt_s;
+    assert_eq!(p.max_frequency_hz, nyquist);
+    let capped = |w: &Vec<String>| w.iter().filter(|w| w.contains("above the Nyquist frequency")).count();
+    assert_eq!(capped(&p.warnings), 0, "{:?}", p.warnings);
+    // the user's cut-off: kept at the Nyquist frequency, capped above it
+    for (given, warns) in [(0.5 * nyquist, 0), (nyquist, 0), (2.0 * nyquist, 1)] {
+        if let ForcingSource::Turbulence { max_frequency_hz, .. } = &mut case.excitation.source {
+            *max_frequency_hz = Some(given);
+        }
+        let p = simulation::prepare(&case).unwrap();
+        assert_eq!(p.max_frequency_hz, given.min(nyquist), "{given}");
+        assert_eq!(capped(&p.warnings), warns, "{given}: {:?}", p.warnings);
+    }
+}
+
 /// Input that runs but means something else than the user thinks is
 /// reported: turbulence whose whole band lies above the synthesis cut-off
 /// (no fluctuating force at all), and a static drag that deflects the tube

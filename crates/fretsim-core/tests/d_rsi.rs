@@ -340,4 +340,7 @@ fn psd_peak_is_taken_within_the_flexural_band_or_the_given_one() {
         ),
         Ok(_) => panic!("reversed band accepted"),
     }
+    // an empty band (f_lo = f_hi) has no peak to find: refused too
+    case.solver.psd_peak_band_hz = Some((100.0, 100.0));
+    assert!(simulation::prepare(&case).is_err(), "empty band accepted");
 }

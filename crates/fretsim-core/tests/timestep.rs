@@ -715,3 +715,22 @@ fn a_drilled_hole_pressed_by_the_static_drag_takes_half_the_contact_steps() {
     }
     assert!(simulation::prepare(&case).unwrap().time_step.pressed.is_empty());
 }
+
+/// The case's impact limit of the work-rate split is taken as given when
+/// it is a positive duration, and refused naming its field otherwise.
+#[test]
+fn the_impact_limit_of_the_case_is_taken_when_positive_and_refused_otherwise() {
+    let mut case = impact_oscillator(2, 1.0e6, 5.0e-6, 1);
+    case.solver.impact_max_duration_s = Some(0.004);
+    assert_eq!(simulation::prepare(&case).unwrap().impact_max_duration_s, 0.004);
+    for x in [0.0, -0.004, f64::INFINITY, f64::NAN] {
+        case.solver.impact_max_duration_s = Some(x);
+        match simulation::prepare(&case) {
+            Err(simulation::SimulationError::Setting { field, .. }) => {
+                assert_eq!(field, "solver.impact_max_duration_s")
+            }
+            Err(e) => panic!("{x}: {e}"),
+            Ok(_) => panic!("{x} accepted"),
+        }
+    }
+}

@@ -1013,4 +1013,215 @@ mod tests {
             assert!((v1[i] - v2[i]).abs() <= 1e-9 * 2e-4, "v[{i}]: {} vs {}", v1[i], v2[i]);
         }
     }
+
+    /// Each contact's reach of the all-sliding test, `4 sum_j |A_ij|_F r_j`
+    /// (`|.|_F` the Frobenius norm of the 2 x 2 block), computed here from
+    /// its definition.
+    fn reach(a: &[f64], r: &[f64], i: usize) -> f64 {
+        let n = 2 * r.len();
+        4.0 * (0..r.len())
+            .map(|j| {
+                let mut s = 0.0;
+                for p in [2 * i, 2 * i + 1] {
+                    for q in [2 * j, 2 * j + 1] {
+                        s += a[p * n + q] * a[p * n + q];
+                    }
+                }
+                s.sqrt() * r[j]
+            })
+            .sum::<f64>()
+    }
+
+    #[test]
+    fn all_sliding_takes_exactly_the_problems_beyond_its_bound() {
+        // random couplings of 1-6 contacts, free velocities 1 % above each
+        // contact's reach (every contact surely slides: accepted, and the
+        // forces are at their capacities against the end velocities), or
+        // with one contact 1 % below (refused, x untouched), or with one
+        // contact without capacity (refused)
+        let mut rnd = crate::contact::test_uniform(0x6a09_e667_f3bc_c909u64);
+        for case in 0..300 {
+            let m = 1 + case % 6;
+            let n = 2 * m;
+            let a = random_coupling(&mut rnd, n);
+            let mut r: Vec<f64> = (0..m).map(|_| 0.05 + 0.1 * (rnd() + 0.5)).collect();
+            let kind = (case / 6) % 3;
+            let low = (case / 18) % m;
+            let mut b = vec![0.0; n];
+            for i in 0..m {
+                let th = 7.0 * rnd();
+                let f = if kind == 1 && i == low {
+                    0.99
+                } else {
+                    1.01 + 2.0 * (rnd() + 0.5) * (case % 2) as f64
+                };
+                let s = f * reach(&a, &r, i);
+                (b[2 * i], b[2 * i + 1]) = (s * th.cos(), s * th.sin());
+            }
+            if kind == 2 {
+                r[low] = 0.0;
+            }
+            let x0: Vec<f64> = (0..n)
+                .map(|k| if r[k / 2] > 0.0 { 0.02 * rnd() } else { 0.0 })
+                .collect();
+            let mut x = x0.clone();
+            let taken = all_sliding(&a, &b, &r, &mut x);
+            if kind != 0 {
+                assert!(
+                    !taken,
+                    "case {case}: taken with contact {low} below its reach or without capacity"
+                );
+                assert_eq!(x, x0, "case {case}: a refused solve leaves x untouched");
+                continue;
+            }
+            assert!(taken, "case {case}: every contact beyond its reach, refused");
+            let v: Vec<f64> = (0..n)
+                .map(|k| b[k] + (0..n).map(|j| a[k * n + j] * x[j]).sum::<f64>())
+                .collect();
+            for i in 0..m {
+                let (p, q) = (2 * i, 2 * i + 1);
+                let vn = (v[p] * v[p] + v[q] * v[q]).sqrt();
+                for (f, w) in [(x[p], v[p]), (x[q], v[q])] {
+                    assert!(
+                        (f + r[i] * w / vn).abs() <= 1e-12 * r[i],
+                        "case {case}: contact {i} not at its capacity against its velocity"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_angle_newton_takes_every_all_sliding_solution_from_near_it() {
+        // random couplings of 1-8 contacts with free velocities large
+        // enough that every contact slides at the general solution; from
+        // that solution turned by 0.05 rad on each circle the angle Newton
+        // accepts, with the general solver's velocities
+        let mut rnd = crate::contact::test_uniform(0xbb67_ae85_84ca_a73bu64);
+        let (mut all, mut accepted) = (0, 0);
+        for case in 0..400 {
+            let m = 1 + case % 8;
+            let n = 2 * m;
+            let a = random_coupling(&mut rnd, n);
+            let b: Vec<f64> = (0..n).map(|_| 2e-3 * rnd()).collect();
+            let r: Vec<f64> = (0..m).map(|_| 0.05 + 0.1 * (rnd() + 0.5)).collect();
+            let mut xg = vec![0.0; n];
+            assert!(active_set_newton(&a, &b, &r, &mut xg) || sweeps(&a, &b, &r, &mut xg, MAX_SWEEPS).1);
+            let norm = |x: &[f64], i: usize| (x[2 * i] * x[2 * i] + x[2 * i + 1] * x[2 * i + 1]).sqrt();
+            if (0..m).any(|i| norm(&xg, i) < r[i] * (1.0 - 1e-6)) {
+                continue;
+            }
+            all += 1;
+            let mut x = xg.clone();
+            let (c, s) = (0.05f64.cos(), 0.05f64.sin());
+            for i in 0..m {
+                let (p, q) = (2 * i, 2 * i + 1);
+                (x[p], x[q]) = (c * x[p] - s * x[q], s * x[p] + c * x[q]);
+            }
+            if !sliding_angles(&a, &b, &r, &mut x) {
+                continue;
+            }
+            accepted += 1;
+            let vel = |x: &[f64], i: usize| b[i] + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
+            for k in 0..n {
+                assert!((vel(&x, k) - vel(&xg, k)).abs() <= 1e-9 * 2e-3, "case {case}: v[{k}]");
+            }
+        }
+        assert!(all > 100, "only {all} of 400 cases all sliding");
+        assert!(accepted == all, "accepted in {accepted} of {all} cases");
+    }
+
+    #[test]
+    fn solve_reports_its_sweeps_and_stops_at_the_cap() {
+        // more contacts than the active-set Newton solve takes (9): the
+        // sweeps solve it and solve reports how many (at least one; one
+        // from the solution itself, which they leave in place)
+        let mut rnd = crate::contact::test_uniform(0x3c6e_f372_fe94_f82bu64);
+        let m = 9;
+        let n = 2 * m;
+        let a = random_coupling(&mut rnd, n);
+        let b: Vec<f64> = (0..n).map(|_| 3e-4 * rnd()).collect();
+        let r: Vec<f64> = (0..m).map(|_| 0.05 + 0.1 * (rnd() + 0.5)).collect();
+        let mut x = vec![0.0; n];
+        let k = solve(&a, &b, &r, &mut x);
+        assert!((1..MAX_SWEEPS).contains(&k), "{k} sweeps");
+        let x1 = x.clone();
+        assert_eq!(solve(&a, &b, &r, &mut x), 1);
+        for i in 0..n {
+            assert!((x[i] - x1[i]).abs() <= 1e-9 * 0.2, "x[{i}] moved");
+        }
+        // nine contacts whose 18 rows span 3 directions, plus 1e-5 of the
+        // identity (a nearly singular coupling), pushed so that they stick:
+        // the sweeps do not converge; solve stops at the cap with forces
+        // in their discs and the contacts nearly stopped (the solution
+        // sticks them all, v = 0; 1e-5 of the free velocity is left)
+        let p: Vec<f64> = (0..n * 3).map(|_| rnd()).collect();
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] =
+                    2e-3 * ((0..3).map(|k| p[i * 3 + k] * p[j * 3 + k]).sum::<f64>() + if i == j { 1e-5 } else { 0.0 });
+            }
+        }
+        let xs: Vec<f64> = (0..n).map(|_| 0.02 * rnd()).collect();
+        let b: Vec<f64> = (0..n)
+            .map(|i| -(0..n).map(|j| a[i * n + j] * xs[j]).sum::<f64>())
+            .collect();
+        let r = vec![0.1; m];
+        let mut x = vec![0.0; n];
+        let k = solve(&a, &b, &r, &mut x);
+        assert_eq!(k, MAX_SWEEPS);
+        let vmax = b.iter().fold(0.0f64, |s, w| s.max(w.abs()));
+        for i in 0..m {
+            let (p, q) = (2 * i, 2 * i + 1);
+            assert!((x[p] * x[p] + x[q] * x[q]).sqrt() <= r[i] * (1.0 + 1e-12));
+            let v = |k: usize| b[k] + (0..n).map(|j| a[k * n + j] * x[j]).sum::<f64>();
+            let vn = (v(p).powi(2) + v(q).powi(2)).sqrt();
+            assert!(vn <= 1e-3 * vmax, "contact {i}: |v| = {vn:e} m/s of {vmax:e}");
+        }
+    }
+
+    #[test]
+    fn clip_to_discs_keeps_the_forces_inside_and_scales_the_others_onto_their_circles() {
+        // forces (N) inside their discs kept as they are; outside, scaled
+        // onto the circle along their own direction; non-finite ones (either
+        // component) zeroed; no capacity, no force
+        let r = [0.2, 0.1, 0.3, 0.3, 0.05, 0.0, 0.1];
+        let mut x = [
+            0.1,
+            -0.1, // inside
+            0.3,
+            0.4, // |x| = 0.5: to (0.06, 0.08)
+            0.0,
+            f64::NAN,
+            f64::INFINITY,
+            0.1,
+            -0.12,
+            0.05, // |x| = 0.13: to (-12, 5) / 13 * 0.05
+            0.01,
+            0.0,
+            -0.06,
+            -0.08, // on the circle
+        ];
+        clip_to_discs(&r, &mut x);
+        let want = [
+            0.1,
+            -0.1,
+            0.06,
+            0.08,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            -0.6 / 13.0,
+            0.25 / 13.0,
+            0.0,
+            0.0,
+            -0.06,
+            -0.08,
+        ];
+        for k in 0..x.len() {
+            assert!((x[k] - want[k]).abs() <= 1e-16, "x[{k}] = {}, want {}", x[k], want[k]);
+        }
+    }
 }

@@ -42,7 +42,9 @@
 /// block Gauss-Seidel iteration stops.
 const SWEEP_TOLERANCE: f64 = 1e-11;
 /// Sweep cap (reached only for nearly singular couplings; the result is
-/// still feasible and dissipative, only less exact).
+/// still feasible, every force within its disc, and dissipative up to the
+/// unconverged residual: a sticking contact may keep an end velocity of
+/// about 1e-5 of its free velocity, whose power has either sign).
 const MAX_SWEEPS: usize = 2000;
 /// Over-relaxation factor of the sweeps (1: plain block Gauss-Seidel).
 const RELAXATION: f64 = 1.3;

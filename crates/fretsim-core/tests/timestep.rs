@@ -734,3 +734,35 @@ fn the_impact_limit_of_the_case_is_taken_when_positive_and_refused_otherwise() {
         }
     }
 }
+
+/// A case retains some mode: no flexural, axial or torsion mode at all is
+/// an error on `modes`; an axial or torsion mode alone (or one of each) is
+/// not refused for want of modes.
+#[test]
+fn a_case_without_any_mode_is_refused() {
+    use fretsim_core::case::FlexuralCount;
+    let mut case = impact_oscillator(1, 1.0e6, 5.0e-6, 1);
+    case.modes.flexural = FlexuralCount::PerPlane(0);
+    // (a step given, so that the missing modes are what is reported, not
+    // the missing time scales)
+    case.solver.dt_s = Some(1e-5);
+    for (axial, torsion) in [(1, 0), (0, 1), (1, 1)] {
+        case.modes.axial = axial;
+        case.modes.torsion = torsion;
+        let p = simulation::prepare(&case);
+        assert!(
+            !matches!(&p, Err(simulation::SimulationError::Setting { field, .. }) if field == "modes"),
+            "{axial} axial, {torsion} torsion: {:?}",
+            p.err().map(|e| e.to_string())
+        );
+    }
+    case.modes.axial = 0;
+    case.modes.torsion = 0;
+    match simulation::prepare(&case) {
+        Err(simulation::SimulationError::Setting { field, message }) => {
+            assert_eq!((field.as_str(), message.as_str()), ("modes", "no mode retained"))
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("a case without modes accepted"),
+    }
+}

@@ -364,7 +364,7 @@ fn two_segments_on_one_element() {
         "damped parabola",
     );
 
-    let pen = from_roots(1.0e-2 / LE.powi(3), &[0.15 * LE, 0.5 * LE, 0.8 * LE]);
+    let pen = from_roots(1.0e-4 / LE.powi(3), &[0.15 * LE, 0.5 * LE, 0.8 * LE]);
     let rate = vec![0.01, -0.5, 30.0];
     let el = element(&pen, &rate);
     let ex = elastic(pen, vec![(0.15 * LE, 0.5 * LE), (0.8 * LE, LE)], rate);
@@ -626,4 +626,30 @@ fn damping_of_a_tube_creeping_at_round_off_rates_is_nil() {
     let load = segment_load(&el, C, KG, 0.8, 0.1, 0.8).expect("contact");
     assert!(rel(load.force_n, 0.5 * KG * s * b * b) <= 1e-13, "{}", load.force_n);
     check(&load, &elastic(pen, vec![(xc, 0.8 * LE)], rate), 1e-12, "creeping");
+}
+
+/// A segment end close to an extremum of the penetration: roots 0.1 le,
+/// 0.5 le and 0.52 le (8 um at node 1), segments [0.1 le, 0.5 le] and
+/// [0.52 le, le]. On the monotone piece beyond the local minimum near
+/// 0.51 le the cubic is nearly flat at the start, where a Newton step
+/// leaves the bracket and the root finder must bisect. 1e-11 as near
+/// node 1 above.
+#[test]
+fn a_segment_end_next_to_an_extremum() {
+    let pen = from_roots(1.0e-4 / LE.powi(3), &[0.1 * LE, 0.5 * LE, 0.52 * LE]);
+    let rate = vec![0.0];
+    let el = element(&pen, &rate);
+    let ex = elastic(pen, vec![(0.1 * LE, 0.5 * LE), (0.52 * LE, LE)], rate);
+    check(
+        &segment_load(&el, C, KG, 0.0, 0.0, 1.0).unwrap(),
+        &ex,
+        1e-11,
+        "quadrature",
+    );
+    check(
+        &segment_load_closed_form(&el, C, KG, 0.0, 1.0).unwrap(),
+        &ex,
+        1e-11,
+        "closed form",
+    );
 }

@@ -211,11 +211,17 @@ fn a_step_longer_than_the_accuracy_rule_warns_and_names_itself() {
     assert_eq!(longer(&p.warnings), 0, "{:?}", p.warnings);
     for dt in [0.0, -1e-5] {
         case.solver.dt_s = Some(dt);
-        match simulation::prepare(&case) {
-            Err(simulation::SimulationError::Setting { field, .. }) => assert_eq!(field, "solver.dt_s"),
-            Err(e) => panic!("dt {dt}: {e}"),
-            Ok(_) => panic!("dt {dt} accepted"),
-        }
+        assert_eq!(refused_setting(&case).0, "solver.dt_s", "dt {dt}");
+    }
+}
+
+/// The field and message of the setting error `prepare` refuses `case`
+/// with (panics on success or on another error).
+fn refused_setting(case: &Case) -> (String, String) {
+    match simulation::prepare(case) {
+        Err(simulation::SimulationError::Setting { field, message }) => (field, message),
+        Err(e) => panic!("not a setting error: {e}"),
+        Ok(_) => panic!("accepted"),
     }
 }
 
@@ -725,13 +731,7 @@ fn the_impact_limit_of_the_case_is_taken_when_positive_and_refused_otherwise() {
     assert_eq!(simulation::prepare(&case).unwrap().impact_max_duration_s, 0.004);
     for x in [0.0, -0.004, f64::INFINITY, f64::NAN] {
         case.solver.impact_max_duration_s = Some(x);
-        match simulation::prepare(&case) {
-            Err(simulation::SimulationError::Setting { field, .. }) => {
-                assert_eq!(field, "solver.impact_max_duration_s")
-            }
-            Err(e) => panic!("{x}: {e}"),
-            Ok(_) => panic!("{x} accepted"),
-        }
+        assert_eq!(refused_setting(&case).0, "solver.impact_max_duration_s", "{x}");
     }
 }
 
@@ -758,11 +758,6 @@ fn a_case_without_any_mode_is_refused() {
     }
     case.modes.axial = 0;
     case.modes.torsion = 0;
-    match simulation::prepare(&case) {
-        Err(simulation::SimulationError::Setting { field, message }) => {
-            assert_eq!((field.as_str(), message.as_str()), ("modes", "no mode retained"))
-        }
-        Err(e) => panic!("{e}"),
-        Ok(_) => panic!("a case without modes accepted"),
-    }
+    let (field, message) = refused_setting(&case);
+    assert_eq!((field.as_str(), message.as_str()), ("modes", "no mode retained"));
 }

@@ -653,3 +653,42 @@ fn a_segment_end_next_to_an_extremum() {
         "closed form",
     );
 }
+
+/// A segment end on the flat side of an inflection: `pen = A ((x/le -
+/// 0.5)^3 + 1e-3)` with A = 64 um, one root at exactly 0.4 le (where
+/// `(x/le - 0.5)^3 = -1e-3`), the segment [0.4 le, le]. The cubic's
+/// slope vanishes at 0.5 le, so the first iterate of the root finder
+/// (the secant of the ends, at about 0.496 le) lies where the tangent is
+/// nearly flat and its Newton step leaves the bracket by some 20 le: the
+/// root is found through the bisection fallback. 1e-11 as near node 1.
+#[test]
+fn a_segment_end_found_by_bisection_beside_an_inflection() {
+    let a = 6.4e-5;
+    let mut pen = from_roots(a / LE.powi(3), &[0.5 * LE; 3]);
+    pen[0] += 1.0e-3 * a;
+    let root = 0.4 * LE;
+    // the set-up as described: the root, and a tangent at the secant point
+    // whose Newton step leaves [0, le]
+    assert!(eval(&pen, root).abs() <= 1e-15 * a);
+    let (p0, p1) = (eval(&pen, 0.0), eval(&pen, LE));
+    let xs = -p0 * LE / (p1 - p0);
+    let step = eval(&pen, xs) / eval(&deriv(&pen), xs);
+    assert!(
+        xs > root && xs < LE && step.abs() > 10.0 * LE,
+        "secant {xs}, step {step}"
+    );
+    let rate = vec![0.0];
+    let el = element(&pen, &rate);
+    let ex = elastic(pen, vec![(root, LE)], rate);
+    for (load, what) in [
+        (segment_load(&el, C, KG, 0.0, 0.0, 1.0).unwrap(), "quadrature"),
+        (segment_load_closed_form(&el, C, KG, 0.0, 1.0).unwrap(), "closed form"),
+    ] {
+        assert!(
+            rel(load.length_m, 0.6 * LE) <= 1e-11,
+            "{what}: segment length {} vs 0.6 le",
+            load.length_m
+        );
+        check(&load, &ex, 1e-11, what);
+    }
+}

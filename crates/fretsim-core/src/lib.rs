@@ -41,6 +41,7 @@ pub mod memory;
 pub mod modal;
 pub mod shape;
 pub mod simulation;
+pub mod statics;
 pub mod stats;
 pub mod timestep;
 pub mod tube;

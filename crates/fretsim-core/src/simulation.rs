@@ -28,6 +28,7 @@ use crate::excitation::{self, ExcitationError};
 use crate::integrator::{Integrator, IterationStats, LinearModal, ModalSystem, State};
 use crate::memory::MemoryEstimate;
 use crate::modal::{self, ModalBasis, ModalError, Plane};
+use crate::statics::{supported_static_deflection, StaticEquilibrium};
 use crate::stats::{BarAccumulator, DisplacementSums, EpisodeLimit, ForceAccumulator, SupportAccumulator, TypeStats};
 pub use crate::stats::{Rms3, Yz};
 use crate::timestep::{self, TimeScale, TimeStepChoice};
@@ -929,6 +930,10 @@ pub struct SolverSummary {
     /// the pressed step held.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pressed_step_rejected: Option<String>,
+    /// Newton iterations of the static equilibrium on the supports the
+    /// nonlinear run started from ([`crate::statics`]; 0 when the free
+    /// tube's static deflection touches no support).
+    pub static_start_iterations: u32,
     /// Wall time (s), filled by the caller.
     pub wall_s: f64,
 }
@@ -1131,6 +1136,8 @@ pub fn support_clearance(g: &SupportGeometry) -> f64 {
 const PSD_NYQUIST_HZ: f64 = 2500.0;
 
 struct NonlinearOutcome {
+    /// The static equilibrium on the supports the run started from.
+    static_start: StaticEquilibrium,
     acc: Vec<SupportAccumulator>,
     max_coulomb_sweeps: usize,
     indeterminate_forces: bool,
@@ -1158,6 +1165,7 @@ fn nonlinear_run(
         offsets.push(dofs.len());
     }
     let sys = modal_system(prep, &dofs);
+    let (sys_omega, sys_shapes) = (sys.omega.clone(), sys.contact_shapes.clone());
     let mut integ = Integrator::new(
         sys,
         prep.dt_s,
@@ -1175,7 +1183,25 @@ fn nonlinear_run(
         }
     }
     let mut cursor = forcing.cursor();
-    let mut st: State = integ.initial_state(q0, vec![0.0; nm], &cursor.loads(0), &mut supports);
+    // the nonlinear run starts at rest on its supports (crate::statics);
+    // where the equilibrium is not found, from the free deflection
+    let static_start = if case.solver.initial_state == InitialState::Static {
+        supported_static_deflection(&sys_omega, &sys_shapes, &offsets, &q0, &mut supports)
+    } else {
+        StaticEquilibrium {
+            q: q0.clone(),
+            force: vec![0.0; offsets[offsets.len() - 1]],
+            iterations: 0,
+            relative_residual: 0.0,
+            converged: true,
+        }
+    };
+    let q_start = if static_start.converged {
+        static_start.q.clone()
+    } else {
+        q0
+    };
+    let mut st: State = integ.initial_state(q_start, vec![0.0; nm], &cursor.loads(0), &mut supports);
     let decimation = ((0.5 / PSD_NYQUIST_HZ) / prep.dt_s).floor().max(1.0) as usize;
     let analysed = prep.n_steps - prep.first_analysed_step;
     // the PSD record's length is known up front, so its Welch estimate is
@@ -1292,6 +1318,7 @@ fn nonlinear_run(
         },
     };
     Ok(NonlinearOutcome {
+        static_start,
         acc,
         max_coulomb_sweeps: supports.iter().map(|s| s.max_coulomb_sweeps).max().unwrap_or(0),
         indeterminate_forces: integ.indeterminate_forces(),
@@ -1508,6 +1535,15 @@ fn summarise(
     }
     let mut warnings = prep.warnings.clone();
     warnings.extend(band_warning);
+    if !nl.static_start.converged {
+        warnings.push(format!(
+            "the static equilibrium of the tube on its supports was not found ({} Newton iterations, \
+             relative force residual {:.2e}): the nonlinear run started from the free tube's static \
+             deflection, inside a support, and its transient begins with the release of that penetration \
+             (docs/theory.md §3)",
+            nl.static_start.iterations, nl.static_start.relative_residual
+        ));
+    }
     // passivity: contact and friction can only take energy out of the tube
     let input_w = nl.energy.input_power_w;
     let floor = 0.01 * input_w.abs();
@@ -1642,6 +1678,7 @@ fn summarise(
             impact_max_duration_s: prep.impact_max_duration_s,
             memory_estimate_bytes: memory.total_bytes(),
             pressed_step_rejected: (!rejected.is_empty()).then(|| rejected.join("; ")),
+            static_start_iterations: nl.static_start.iterations,
             wall_s: 0.0,
         },
         energy: nl.energy,

@@ -442,10 +442,21 @@ impl SupportContact {
     /// `u`, `v` were computed with) and `two_over_dt` the Newmark velocity
     /// factor; both serve the force-balance sticking solve.
     pub fn evaluate(&mut self, u: &[f64], v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
+        if self.evaluate_normal(u, v, f) {
+            self.add_friction(u, v, f_prev, two_over_dt, f);
+        }
+    }
+
+    /// The normal forces alone of [`SupportContact::evaluate`] at `u`, `v`
+    /// into `f` (no friction; the friction memory is neither read nor
+    /// changed). Returns false when the support is surely free (then `f`
+    /// is zero). The static equilibrium of the supported tube
+    /// ([`crate::statics`]) is found with it.
+    pub fn evaluate_normal(&mut self, u: &[f64], v: &[f64], f: &mut [f64]) -> bool {
         let nd = self.n_dofs();
         f[..nd].iter_mut().for_each(|x| *x = 0.0);
         if self.free_flight(u) {
-            return;
+            return false;
         }
         let n_surf = n_surfaces(&self.geometry);
         // HWD05 edge condition (i) is a support-level one: edge contact is
@@ -494,7 +505,14 @@ impl SupportContact {
                 }
             }
         }
-        // friction: explicit forces first, then the joint Coulomb problem
+        true
+    }
+
+    /// The friction forces of [`SupportContact::evaluate`] added to the
+    /// normal forces `f` of [`SupportContact::evaluate_normal`]: explicit
+    /// forces first, then the joint Coulomb problem.
+    fn add_friction(&mut self, u: &[f64], v: &[f64], f_prev: &[f64], two_over_dt: f64, f: &mut [f64]) {
+        let nd = self.n_dofs();
         let sdfm = matches!(self.friction, Friction::SpringDamper { .. });
         for k in 0..self.outputs.len() {
             if self.outputs[k].normal_n <= 0.0 {

@@ -250,3 +250,39 @@ fn a_tube_clear_of_its_support_keeps_its_free_deflection() {
     );
     assert!((uz / want - 1.0).abs() <= 1e-4, "{uz} m vs {want} m");
 }
+
+/// A unit mass on an elastic mode along the stop's normal (+y, omega = 100
+/// rad/s) and a rigid-body mode along it (z, omega = 0), pressed by a
+/// static 10 N along +y onto the stop (K = 1e7 N/m, zero clearance): the
+/// free deflection Q / omega^2 = 1 mm is 1000 times the equilibrium's
+/// `u = Q / (omega^2 + K)` = 0.999 um, with the stop's force `-K u` along
+/// y (to 1e-9). The rigid-body mode has no static flexibility and keeps
+/// its coordinate (1 mm here, not to be divided by omega^2 = 0).
+#[test]
+fn an_elastic_mode_on_a_stop_beside_a_rigid_body_mode() {
+    let mut sys = canonical::rigid_mass_on_a_stop();
+    let omega = 100.0;
+    sys.omega[0] = omega;
+    let q_load = 10.0;
+    let q_free = vec![q_load / (omega * omega), 1e-3];
+    let mut supports = vec![canonical::single_node_stop(
+        0.0,
+        1e7,
+        0.0,
+        Friction::ForceBalance {
+            mu_static: 0.1,
+            mu_dynamic: 0.1,
+            v0_m_per_s: 1e-4,
+        },
+    )];
+    let eq = supported_static_deflection(&sys.omega, &sys.contact_shapes, &[0, 6], &q_free, &mut supports);
+    assert!(eq.converged, "{eq:?}");
+    let u = q_load / (omega * omega + 1e7);
+    assert!((eq.q[0] / u - 1.0).abs() <= 1e-9, "{} m vs {u} m", eq.q[0]);
+    assert_eq!(eq.q[1], 1e-3);
+    // contact DOFs ux, uy, uz, rx, sy, sz
+    assert!((eq.force[1] / (-1e7 * u) - 1.0).abs() <= 1e-9, "{} N", eq.force[1]);
+    for c in [0, 2, 3, 4, 5] {
+        assert_eq!(eq.force[c], 0.0, "DOF {c}");
+    }
+}

@@ -337,3 +337,66 @@ fn a_group_gives_exactly_as_many_modes_as_it_has_free_dofs() {
         }
     }
 }
+
+/// The run-time checks the basis reports are the measures of the module
+/// docs, computed here from the assembled matrices on the free DOFs (node 0
+/// clamped) in the coordinates scaled by `D = diag(1 / sqrt(M_ii))`:
+/// the largest over the modes of `||D (K phi - lambda M phi)|| /
+/// (||D K phi|| + lambda ||D M phi|| + 1e-8 lambda_max ||D M phi||)`, with
+/// `lambda_max` the largest eigenvalue of the mode's group (read from a
+/// basis of all the group's modes), and `max |Phi^T M Phi - I|`. Both are
+/// round-off, so they are positive and small; the same products give them
+/// to 1e-9 relative.
+#[test]
+fn the_reported_checks_are_the_documented_measures() {
+    use fretsim_core::beam::assemble;
+    use nalgebra::DMatrix;
+    let t = cantilever(N_EL);
+    let everything = ModeSelection {
+        flexural: FlexuralCount::PerPlane(2 * N_EL),
+        axial: N_EL,
+        torsion: N_EL,
+    };
+    let full = unconstrained_modes(&t, &[], &everything).unwrap();
+    let lambda_max = |p: Plane| {
+        let f = plane_freqs(&full, p).into_iter().fold(0.0, f64::max);
+        (2.0 * PI * f).powi(2)
+    };
+    let sel = ModeSelection {
+        flexural: FlexuralCount::PerPlane(4),
+        axial: 2,
+        torsion: 2,
+    };
+    let b = unconstrained_modes(&t, &[], &sel).unwrap();
+    let (k, m) = assemble(&t);
+    let free: Vec<usize> = (6..t.n_dofs()).collect();
+    let kf = k.select_rows(&free).select_columns(&free);
+    let mf = m.select_rows(&free).select_columns(&free);
+    let phi = b.shapes.select_rows(&free);
+    let mphi = &mf * &phi;
+    let kphi = &kf * &phi;
+    let ortho = (phi.transpose() * &mphi - DMatrix::<f64>::identity(b.n_modes(), b.n_modes())).amax();
+    let d: Vec<f64> = (0..free.len()).map(|i| 1.0 / mf[(i, i)].sqrt()).collect();
+    let mut worst = 0.0f64;
+    for c in 0..b.n_modes() {
+        let lam = b.omega_rad_per_s[c].powi(2);
+        let kc: Vec<f64> = (0..free.len()).map(|i| kphi[(i, c)] * d[i]).collect();
+        let mc: Vec<f64> = (0..free.len()).map(|i| mphi[(i, c)] * d[i]).collect();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let diff: Vec<f64> = kc.iter().zip(&mc).map(|(a, b)| a - lam * b).collect();
+        let floor = 1e-8 * lambda_max(b.planes[c]) * norm(&mc);
+        worst = worst.max(norm(&diff) / (norm(&kc) + lam * norm(&mc) + floor));
+    }
+    assert!(worst > 0.0 && worst < 1e-8, "residual {worst:e}");
+    assert!(ortho > 0.0 && ortho < 1e-10, "orthonormality {ortho:e}");
+    assert!(
+        (b.max_residual / worst - 1.0).abs() < 1e-9,
+        "reported residual {:e} vs {worst:e}",
+        b.max_residual
+    );
+    assert!(
+        (b.max_orthonormality_error / ortho - 1.0).abs() < 1e-9,
+        "reported orthonormality {:e} vs {ortho:e}",
+        b.max_orthonormality_error
+    );
+}

@@ -1165,7 +1165,15 @@ fn nonlinear_run(
         offsets.push(dofs.len());
     }
     let sys = modal_system(prep, &dofs);
-    let (sys_omega, sys_shapes) = (sys.omega.clone(), sys.contact_shapes.clone());
+    let q0 = static_start(case, prep);
+    // the nonlinear run starts at rest on its supports (crate::statics;
+    // the normal forces need nothing of the integrator); where the
+    // equilibrium is not found, from the free deflection
+    let static_start = if case.solver.initial_state == InitialState::Static {
+        supported_static_deflection(&sys.omega, &sys.contact_shapes, &offsets, &q0, &mut supports)
+    } else {
+        StaticEquilibrium::unsupported(q0.clone(), dofs.len())
+    };
     let mut integ = Integrator::new(
         sys,
         prep.dt_s,
@@ -1175,7 +1183,6 @@ fn nonlinear_run(
     );
     // the static part of the forcing is a potential (energy balance)
     integ.set_static_loads(&prep.mean_force_n_per_m);
-    let q0 = static_start(case, prep);
     if let Some(l) = linear.as_deref() {
         if l.lin.is_none() {
             let obs = linear_system(case, prep);
@@ -1183,19 +1190,6 @@ fn nonlinear_run(
         }
     }
     let mut cursor = forcing.cursor();
-    // the nonlinear run starts at rest on its supports (crate::statics);
-    // where the equilibrium is not found, from the free deflection
-    let static_start = if case.solver.initial_state == InitialState::Static {
-        supported_static_deflection(&sys_omega, &sys_shapes, &offsets, &q0, &mut supports)
-    } else {
-        StaticEquilibrium {
-            q: q0.clone(),
-            force: vec![0.0; offsets[offsets.len() - 1]],
-            iterations: 0,
-            relative_residual: 0.0,
-            converged: true,
-        }
-    };
     let q_start = if static_start.converged {
         static_start.q.clone()
     } else {

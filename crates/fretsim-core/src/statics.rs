@@ -47,6 +47,21 @@ pub struct StaticEquilibrium {
     pub converged: bool,
 }
 
+impl StaticEquilibrium {
+    /// The tube resting where `q` puts it with no support force on any of
+    /// its `n_contact_dofs` contact DOFs: the free deflection, reached
+    /// without iterating.
+    pub fn unsupported(q: Vec<f64>, n_contact_dofs: usize) -> StaticEquilibrium {
+        StaticEquilibrium {
+            q,
+            force: vec![0.0; n_contact_dofs],
+            iterations: 0,
+            relative_residual: 0.0,
+            converged: true,
+        }
+    }
+}
+
 /// Normal forces of every support at the contact DOFs `u`, at rest.
 fn normal_forces(supports: &mut [SupportContact], offsets: &[usize], u: &[f64], f: &mut [f64]) {
     let zero = vec![0.0; u.len()];
@@ -81,13 +96,7 @@ pub fn supported_static_deflection(
         .collect();
     let mut f_eval = vec![0.0; nc];
     normal_forces(supports, offsets, &u0, &mut f_eval);
-    let mut result = StaticEquilibrium {
-        q: q_free.to_vec(),
-        force: vec![0.0; nc],
-        iterations: 0,
-        relative_residual: 0.0,
-        converged: true,
-    };
+    let mut result = StaticEquilibrium::unsupported(q_free.to_vec(), nc);
     if f_eval.iter().all(|&x| x == 0.0) {
         return result;
     }

@@ -212,6 +212,9 @@ pub struct SupportContact {
     pub max_coulomb_sweeps: usize,
     /// Per slot: the last Coulomb solution had it sliding (warm start).
     slid: Vec<bool>,
+    /// Per slot: the last evaluation took the committed rows (a
+    /// spring-damper contact in adherence).
+    adherent: Vec<bool>,
 }
 
 /// A force-balance contact in the step's Coulomb problem.
@@ -323,6 +326,7 @@ impl SupportContact {
             qp_x: vec![0.0; 2 * n_slots],
             max_coulomb_sweeps: 0,
             slid: vec![false; n_slots],
+            adherent: vec![false; n_slots],
         }
     }
 
@@ -521,6 +525,7 @@ impl SupportContact {
             let out = self.outputs[k];
             let slot = &self.slots[k];
             let adherent = sdfm && slot.sticking && slot.in_contact && !slot.latched;
+            self.adherent[k] = adherent;
             let rows = if adherent {
                 &self.committed_rows[k]
             } else {
@@ -720,6 +725,39 @@ impl SupportContact {
             out.sticking = norm2(force) < k.capacity_n * (1.0 - 1e-9);
             self.slid[k.slot] = !out.sticking;
             add_rows(&self.rows[k.slot], force, &mut f[..nd]);
+        }
+    }
+
+    /// Put the outputs' sliding velocities (and the positions the
+    /// spring-damper law reads) at the contact DOFs `u`, `v` the step ends
+    /// with, before [`SupportContact::commit`]: the rows of the last
+    /// evaluation times the end-of-step state.
+    ///
+    /// The last evaluation saw the trial state of the iterate before the
+    /// accepted force, which differs from the step's end by `G` (and
+    /// `(2/dt) G`) times the last change of the force: a sliding velocity
+    /// off by what that change does in a step. At the end state it is the
+    /// velocity of the motion integrated, the one a force-balance contact's
+    /// friction opposes (the Coulomb programme solves for the end velocity
+    /// with the evaluated force, which is the accepted one), so that the
+    /// work rate `F_n |v|` and the friction power `-f . v` are those of the
+    /// step's motion, whatever the force tolerance.
+    pub fn end_of_step(&mut self, u: &[f64], v: &[f64]) {
+        let nd = self.n_dofs();
+        let sdfm = matches!(self.friction, Friction::SpringDamper { .. });
+        for k in 0..self.outputs.len() {
+            if self.outputs[k].normal_n <= 0.0 {
+                continue;
+            }
+            let rows = if self.adherent[k] {
+                &self.committed_rows[k]
+            } else {
+                &self.rows[k]
+            };
+            self.outputs[k].slide_velocity = [dot(&rows[0][..nd], &v[..nd]), dot(&rows[1][..nd], &v[..nd])];
+            if sdfm {
+                self.outputs[k].position = [dot(&rows[0][..nd], &u[..nd]), dot(&rows[1][..nd], &u[..nd])];
+            }
         }
     }
 

@@ -480,7 +480,9 @@ pub(super) fn pseudo_force(
         v_c[a] = v_star[a] + two_dt * g;
     }
     for (k, s) in supports.iter_mut().enumerate() {
-        s.commit(&u_c[p.offsets[k]..p.offsets[k + 1]]);
+        let (a, b) = (p.offsets[k], p.offsets[k + 1]);
+        s.end_of_step(&u_c[a..b], &v_c[a..b]);
+        s.commit(&u_c[a..b]);
     }
     f_c.copy_from_slice(f_old);
     Solve {

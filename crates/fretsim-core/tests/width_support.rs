@@ -216,12 +216,18 @@ fn distributed(pen: &[f64], set: &[(f64, f64)]) -> (f64, f64, f64) {
 /// `K_g s^2 b^3 / 6`, nothing along t. Moved by 2 C along n the PCN
 /// presses too: a segment contact from x_c = -1.5 C / s = -3.75 mm (on the
 /// clamp side) to w/2, b = 11.25 mm over both elements, the same closed
-/// forms and the contact length b.
+/// forms and the contact length b. Tilted the other way, s = -5 mrad, it
+/// presses from -w/2 to x_c = 3 mm: on the tip-side element only the PCN
+/// is past the clearance, of the four control points that bound the cubic
+/// there.
 #[test]
 fn a_tilted_tube_loads_an_oblique_bar_with_the_triangle_of_its_penetration() {
     let (n, t) = frame();
-    let s = 4e-3;
-    for (d0, kind) in [(0.5 * C, ContactType::Edge), (2.5 * C, ContactType::Segment)] {
+    for (d0, s, kind) in [
+        (0.5 * C, 4e-3, ContactType::Edge),
+        (2.5 * C, 4e-3, ContactType::Segment),
+        (2.5 * C, -5e-3, ContactType::Segment),
+    ] {
         let mut sup = support(bar(), EdgeContact::Distributed, Friction::None);
         let field = Field {
             n,
@@ -232,10 +238,11 @@ fn a_tilted_tube_loads_an_oblique_bar_with_the_triangle_of_its_penetration() {
         };
         let u = dofs(&sup, &field);
         let f = at_rest(&mut sup, &u);
+        // the triangle from the root x_c to the edge the tube rises toward
         let xc = (C - d0) / s;
-        let b = HALF - xc;
-        let fn_n = 0.5 * KG * s * b * b;
-        let xbar = xc + 2.0 * b / 3.0;
+        let b = if s > 0.0 { HALF - xc } else { xc + HALF };
+        let fn_n = 0.5 * KG * s.abs() * b * b;
+        let xbar = xc + s.signum() * 2.0 * b / 3.0;
         let o = sup.outputs()[0];
         let tol = 1e-9 * fn_n;
         assert_eq!(o.kind, kind, "d0 = {d0:e}: {o:?}");
@@ -653,30 +660,47 @@ fn root(p: &[f64], mut a: f64, mut b: f64) -> f64 {
 /// by 0.011 C (0.1 um), its Bezier control point next to the PCN,
 /// `0.9 C + le theta / 3` = 1.15 C, by 0.15 C, so that the bound of the
 /// cubic must use that control point's full value (taken as 0.36 of it,
-/// as with `n_y s_y - n_z s_z` on this bar, it would skip the contact).
+/// as with `n_y s_y - n_z s_z` on this bar, it would skip the contact);
+/// the same on a bar at 4 rad (both normal components negative). The tube
+/// is moved by p C along t at the nodes besides, and the PCN's slope has a
+/// part `p theta` along t (p = 2 on the first bar, -2 on the second, so
+/// that the y and z components of the node's displacement and slope take
+/// either sign against the normal's): only the normal components count.
 #[test]
 fn a_tube_bulging_toward_the_bar_between_nodes_inside_the_clearance_touches_it_on_either_side() {
-    let (n, _) = frame();
     let le = canonical::hwd05_cantilever().length_m() / 30.0;
     let dn = 0.9 * C;
     // the bulge's peak, at xi = 1/3 (tip) or 2/3 (clamp), is 4/27 le theta
     let past = |peak: f64| (C - dn + peak) / (4.0 / 27.0);
-    for (side, lt) in [
-        ("tip", past(0.5 * C)),
-        ("clamp", past(0.6 * C)),
-        ("tip", 0.75 * C),
-        ("clamp", 0.75 * C),
+    // (bar angle, side, le theta, tangential share p)
+    for (a, side, lt, p) in [
+        (A, "tip", past(0.5 * C), 2.0),
+        (A, "clamp", past(0.6 * C), 2.0),
+        (A, "tip", 0.75 * C, 2.0),
+        (A, "clamp", 0.75 * C, 2.0),
+        (4.0, "tip", 0.75 * C, -2.0),
+        (4.0, "clamp", 0.75 * C, -2.0),
     ] {
-        let mut sup = support(bar(), EdgeContact::Distributed, Friction::None);
+        let (n, t) = ([a.cos(), a.sin()], [-a.sin(), a.cos()]);
+        let mut sup = support(
+            SupportGeometry::Bars(vec![Bar {
+                normal_angle_rad: a,
+                clearance_m: C,
+            }]),
+            EdgeContact::Distributed,
+            Friction::None,
+        );
         let nd = sup.n_dofs();
         let theta = if side == "tip" { lt / le } else { -lt / le };
+        // besides, p C along t at the nodes and a slope p theta along t at
+        // the PCN (which must not count)
         let mut u = vec![0.0; nd];
         for k in 0..3 {
-            u[k * DOF_PER_NODE + Dof::Uy as usize] = dn * n[0];
-            u[k * DOF_PER_NODE + Dof::Uz as usize] = dn * n[1];
+            u[k * DOF_PER_NODE + Dof::Uy as usize] = dn * n[0] + p * C * t[0];
+            u[k * DOF_PER_NODE + Dof::Uz as usize] = dn * n[1] + p * C * t[1];
         }
-        u[DOF_PER_NODE + Dof::Sy as usize] = theta * n[0];
-        u[DOF_PER_NODE + Dof::Sz as usize] = theta * n[1];
+        u[DOF_PER_NODE + Dof::Sy as usize] = theta * (n[0] + p * t[0]);
+        u[DOF_PER_NODE + Dof::Sz as usize] = theta * (n[1] + p * t[1]);
         let f = at_rest(&mut sup, &u);
         // the penetration in the element's xi, and the loaded interval
         let (pen, set) = if side == "tip" {

@@ -806,3 +806,46 @@ fn a_contact_that_stops_sliding_holds_the_friction_force_it_had() {
     let (r, _) = resultant(&sup, &f);
     close(t[0] * r[0] + t[1] * r[1], cap, 1e-9 * cap, "tangential force");
 }
+
+/// Force-balance friction breaks away when the friction force reaches the
+/// static capacity `mu_s F_n` in length, whatever its direction: the
+/// tilted tube pressed at the PCN (`F_n = K_g s b^2 / 2`) slides obliquely
+/// in the bar frame, `(v_t, v_a) = (-0.8, 0.6)` mm/s at every point of the
+/// support (zero step flexibility, so nothing slows it within the step):
+/// the new contact is tested with `mu_s` = 0.4, reaches it and breaks
+/// away, and slides at `mu_d F_n` (mu_d = 0.3) against its velocity.
+#[test]
+fn force_balance_friction_breaks_away_at_the_length_of_an_oblique_force() {
+    let (n, t) = frame();
+    let (mu_s, mu_d) = (0.4, 0.3);
+    let mut sup = support(
+        bar(),
+        EdgeContact::Distributed,
+        Friction::ForceBalance {
+            mu_static: mu_s,
+            mu_dynamic: mu_d,
+            v0_m_per_s: 1e-5,
+        },
+    );
+    let (d0, s) = (2.5 * C, 4e-3);
+    let u = dofs(&sup, &Field::along(n, vec![d0, s]));
+    let (vt, va) = (-8e-4, 6e-4);
+    let mut v = vec![0.0; sup.n_dofs()];
+    for k in 0..3 {
+        v[k * DOF_PER_NODE + Dof::Ux as usize] = va;
+        v[k * DOF_PER_NODE + Dof::Uy as usize] = vt * t[0];
+        v[k * DOF_PER_NODE + Dof::Uz as usize] = vt * t[1];
+    }
+    forces(&mut sup, &u, &v);
+    let o = sup.outputs()[0];
+    let b = HALF - (C - d0) / s;
+    let fn_n = 0.5 * KG * s * b * b;
+    close(o.normal_n, fn_n, 1e-9 * fn_n, "F_n");
+    close(o.slide_velocity[0], vt, 1e-12, "v_t");
+    close(o.slide_velocity[1], va, 1e-12, "v_a");
+    let speed = (vt * vt + va * va).sqrt();
+    let cap = mu_d * fn_n;
+    assert!(!o.sticking, "{o:?}");
+    close(o.friction_n[0], -cap * vt / speed, 1e-6 * cap, "f_t");
+    close(o.friction_n[1], -cap * va / speed, 1e-6 * cap, "f_a");
+}

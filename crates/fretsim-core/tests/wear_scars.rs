@@ -257,16 +257,19 @@ fn drilled_hole_scar_is_the_tube_disc_outside_the_hole() {
 fn depth_inverts_volume_for_every_geometry() {
     let mut cases: Vec<(ScarGeometry, f64)> = Vec::new();
     for w in WIDTHS {
-        cases.push((flat(w), 1.999 * R));
-        cases.push((hole(0.0, w), 1.999 * R));
-        cases.push((hole(2.5e-4, w), 1.999 * R));
-        cases.push((hole(1e-3, w), 1.999 * R));
+        cases.push((flat(w), 2.0 * R));
+        cases.push((hole(0.0, w), 2.0 * R));
+        cases.push((hole(2.5e-4, w), 2.0 * R));
+        cases.push((hole(1e-3, w), 2.0 * R));
         for tilt in [1e-4, 1e-3, 1e-2] {
             cases.push((tilted(w, tilt), 1e-3));
         }
     }
     for (g, deepest) in cases {
-        for h in log_depths(1e-12, deepest, 40) {
+        // and up to worn through, where dV/dh vanishes and Newton overshoots
+        let near_through = (1..=6).map(|k| 2.0 * R * (1.0 - 10f64.powi(-k)));
+        let near_through: Vec<f64> = near_through.filter(|&h| h <= deepest).collect();
+        for h in log_depths(1e-12, deepest, 40).into_iter().chain(near_through) {
             let v = g.volume_m3(h).unwrap();
             let found = g.depth_m(v).unwrap();
             assert!(rel(found, h) < 1e-12, "{g:?} h {h}: found {found}");

@@ -911,6 +911,19 @@ fn adaptive_steps_wear_the_depth_bound_per_step() {
         let to_b = (g.volume_m3(p[0].depth_m + b).unwrap() - p[0].volume_m3) / q;
         assert!(rel(*dt, to_b.min(2e6)) < 1e-9 || p[1].t_s == 20.0 * YEAR, "{p:?}");
     }
+    // the cap active throughout (a bound of 1 mm): the stop a hair before or after
+    // ten steps ends the tenth, no sliver of a step is added and none overshoots
+    for te in [10e6 * (1.0 - 1e-12), 10e6 * (1.0 + 1e-12), 10e6] {
+        let s = Stepping {
+            max_depth_step_m: Some(1e-3),
+            ..Stepping::new(1e6, Stop::Time(te), Scheme::Euler)
+        };
+        let points = grow(&g, CW, c0, |_| Ok::<_, ()>(w0), &s).unwrap();
+        assert_eq!(points.len(), 11, "{te}");
+        assert_eq!(points[10].t_s, te);
+        assert!(points.windows(2).all(|p| p[1].t_s > p[0].t_s));
+        assert!(rel(points[10].volume_m3, q * te) < 1e-12);
+    }
     // a depth stop with the bound
     let s = Stepping {
         max_depth_step_m: Some(b),

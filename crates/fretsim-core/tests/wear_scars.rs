@@ -277,10 +277,15 @@ fn depth_inverts_volume_for_every_geometry() {
         assert_eq!(g.depth_m(0.0).unwrap(), 0.0);
         assert_eq!(g.depth_m(g.max_volume_m3().unwrap()).unwrap(), 2.0 * R);
         let vmax = g.max_volume_m3().unwrap();
-        assert!(matches!(
-            g.depth_m(vmax * (1.0 + 1e-12)),
-            Err(WearError::VolumeOutOfRange { .. })
-        ));
+        match g.depth_m(vmax * (1.0 + 1e-12)) {
+            Err(WearError::VolumeOutOfRange {
+                volume_m3,
+                max_volume_m3,
+            }) => {
+                assert_eq!((volume_m3, max_volume_m3), (vmax * (1.0 + 1e-12), vmax));
+            }
+            other => panic!("{other:?}"),
+        }
         assert!(matches!(g.depth_m(-1e-30), Err(WearError::VolumeOutOfRange { .. })));
         assert!(matches!(g.depth_m(f64::NAN), Err(WearError::VolumeOutOfRange { .. })));
     }
@@ -309,10 +314,21 @@ fn geometry_parameters_are_checked() {
     assert!(invalid(tilted(0.0, 1e-3)));
     assert!(hole(0.0, 0.01).validate().is_ok());
     assert!(hole(1e-4, 0.01).validate().is_ok());
-    assert!(matches!(
-        hole(-1e-9, 0.01).validate(),
-        Err(WearError::HoleSmallerThanTube { .. })
-    ));
+    match hole(-1e-9, 0.01).validate() {
+        Err(WearError::HoleSmallerThanTube {
+            tube_radius_m,
+            hole_radius_m,
+        }) => assert_eq!((tube_radius_m, hole_radius_m), (R, R - 1e-9)),
+        other => panic!("{other:?}"),
+    }
+    match tilted(0.01, 2.0).validate() {
+        Err(WearError::InvalidParameter { name, value, .. }) => assert_eq!((name, value), ("tilt", 2.0)),
+        other => panic!("{other:?}"),
+    }
+    match flat(-0.01).validate() {
+        Err(WearError::InvalidParameter { name, value, .. }) => assert_eq!((name, value), ("width", -0.01)),
+        other => panic!("{other:?}"),
+    }
     assert!(invalid(hole(1e-4, 0.0)));
     assert!(invalid(ScarGeometry::DrilledHole {
         tube_radius_m: R,
@@ -327,7 +343,13 @@ fn geometry_parameters_are_checked() {
     // depths outside [0, 2R]
     for g in [flat(0.01), tilted(0.01, 1e-3), hole(1e-4, 0.01)] {
         for h in [-1e-12, 2.0 * R * (1.0 + 1e-12), f64::NAN, f64::INFINITY] {
-            assert!(matches!(g.volume_m3(h), Err(WearError::DepthOutOfRange { .. })), "{h}");
+            match g.volume_m3(h) {
+                Err(WearError::DepthOutOfRange { depth_m, max_depth_m }) => {
+                    assert!(depth_m == h || h.is_nan(), "{h}");
+                    assert_eq!(max_depth_m, 2.0 * R);
+                }
+                other => panic!("{h}: {other:?}"),
+            }
         }
         assert!(g.volume_m3(2.0 * R).is_ok());
     }

@@ -758,7 +758,12 @@ where
             points.push(point(t_end, c0, h_end, v_end, w_end));
             return Ok(points);
         }
-        if v_next > v_max {
+        // (reaching the worn-through volume is wearing through: the adaptive
+        // step that the depth bound takes to it ends on it, and a Heun step
+        // there ends just short of it, whose next steps close the gap
+        // geometrically; without the round-off margin they would go on
+        // with zero-length steps up to the step cap)
+        if v_next >= v_max * (1.0 - 1e-12) {
             return Err(GrowError::WornThrough { t_s: t_next });
         }
         (t, v, h) = (t_next, v_next, geometry.depth_m(v_next)?);

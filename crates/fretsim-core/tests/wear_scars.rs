@@ -965,6 +965,28 @@ fn adaptive_steps_wear_the_depth_bound_per_step() {
             Err(GrowError::Wear(_))
         ));
     }
+    // worn through under the depth bound before a time stop: the step the
+    // bound takes to the worn-through volume reports it (at V_max / q with
+    // a constant rate), for a rate that falls with the clearance too (Heun
+    // then ends its steps short of V_max and closes the gap in a few), not
+    // zero-length steps up to the cap
+    let vmax = g.max_volume_m3().unwrap();
+    for scheme in [Scheme::Euler, Scheme::Heun] {
+        let s = Stepping {
+            max_depth_step_m: Some(1.5 * R),
+            max_steps: 100,
+            ..Stepping::new(1e6 * YEAR, Stop::Time(1e6 * YEAR), scheme)
+        };
+        match grow(&g, CW, c0, |_| Ok::<_, ()>(w0), &s) {
+            Err(GrowError::WornThrough { t_s }) => assert!(rel(t_s, vmax / q) < 1e-12, "{scheme:?} {t_s}"),
+            other => panic!("{scheme:?}: {other:?}"),
+        }
+        let falling = |c: f64| Ok::<_, ()>(w0 * c0 / c);
+        match grow(&g, CW, c0, falling, &s) {
+            Err(GrowError::WornThrough { t_s }) => assert!(t_s > vmax / q && t_s.is_finite(), "{scheme:?} {t_s}"),
+            other => panic!("{scheme:?}: {other:?}"),
+        }
+    }
     // too many adaptive steps
     let s = Stepping {
         max_depth_step_m: Some(1e-7),

@@ -21,6 +21,9 @@
 //! 1e-12 elsewhere.
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
+use common::poly::{deriv, eval, integral, mul, Poly};
 use fretsim_core::contact::segment::{
     segment_load, segment_load_closed_form, LocalElement, SegmentLoad, AXIAL_A, LATERAL_N, LATERAL_T, TORSION_R,
 };
@@ -29,41 +32,6 @@ use fretsim_core::contact::segment::{
 const LE: f64 = 0.0206;
 const C: f64 = 1.0e-4;
 const KG: f64 = 2.0e8;
-
-/// Polynomial in x (m), increasing powers.
-type Poly = Vec<f64>;
-
-fn mul(a: &[f64], b: &[f64]) -> Poly {
-    let mut p = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            p[i + j] += x * y;
-        }
-    }
-    p
-}
-
-fn eval(p: &[f64], x: f64) -> f64 {
-    p.iter().rev().fold(0.0, |s, c| s * x + c)
-}
-
-fn deriv(p: &[f64]) -> Poly {
-    if p.len() < 2 {
-        return vec![0.0];
-    }
-    (1..p.len()).map(|k| k as f64 * p[k]).collect()
-}
-
-/// int_a^b p dx by the antiderivative.
-fn integral(p: &[f64], a: f64, b: f64) -> f64 {
-    let anti = |x: f64| {
-        p.iter()
-            .enumerate()
-            .map(|(k, c)| c * x.powi(k as i32 + 1) / (k as f64 + 1.0))
-            .sum::<f64>()
-    };
-    anti(b) - anti(a)
-}
 
 /// int over the union of `set` of p.
 fn integral_on(p: &[f64], set: &[(f64, f64)]) -> f64 {

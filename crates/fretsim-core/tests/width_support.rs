@@ -27,6 +27,9 @@
 //! of about 1e-9 of the force at the steps used (see that test).
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
+use common::poly::{add, deriv, eval, integral, mul, scale, Poly};
 use fretsim_core::canonical;
 use fretsim_core::case::{Bar, ContactModel, EdgeContact, Friction, SupportGeometry};
 use fretsim_core::contact::{ContactType, SupportContact};
@@ -38,51 +41,6 @@ const KG: f64 = 2e8; // gap stiffness (N/m^2)
 const W: f64 = 0.015; // support width (m)
 const A: f64 = 0.6; // bar angle (rad)
 const HALF: f64 = 0.5 * W;
-
-/// Polynomial in x (m), increasing powers.
-type Poly = Vec<f64>;
-
-fn eval(p: &[f64], x: f64) -> f64 {
-    p.iter().rev().fold(0.0, |s, c| s * x + c)
-}
-
-fn deriv(p: &[f64]) -> Poly {
-    if p.len() < 2 {
-        return vec![0.0];
-    }
-    (1..p.len()).map(|k| k as f64 * p[k]).collect()
-}
-
-fn mul(a: &[f64], b: &[f64]) -> Poly {
-    let mut p = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            p[i + j] += x * y;
-        }
-    }
-    p
-}
-
-fn add(a: &[f64], b: &[f64]) -> Poly {
-    (0..a.len().max(b.len()))
-        .map(|k| a.get(k).unwrap_or(&0.0) + b.get(k).unwrap_or(&0.0))
-        .collect()
-}
-
-fn scale(a: &[f64], s: f64) -> Poly {
-    a.iter().map(|x| x * s).collect()
-}
-
-/// int_a^b p dx by the antiderivative.
-fn integral(p: &[f64], a: f64, b: f64) -> f64 {
-    let anti = |x: f64| {
-        p.iter()
-            .enumerate()
-            .map(|(k, c)| c * x.powi(k as i32 + 1) / (k as f64 + 1.0))
-            .sum::<f64>()
-    };
-    anti(b) - anti(a)
-}
 
 /// A tube motion: lateral field `d(x) n + e(x) t` (bar frame), axial
 /// `ux(x)` and torsion `rx(x)`.
@@ -165,6 +123,22 @@ fn dofs(sup: &SupportContact, field: &Field) -> Vec<f64> {
 }
 
 /// Contact forces (normal and friction) at `u`, `v`.
+/// The DOFs of a tube at `d0` along `n` and `e0` along `t` at the
+/// support's centre (x = 0), with slopes `s` along `n` and 1e-3 along `t`
+/// (the spring-damper tests' contact, whose load centroid moves with `d0`).
+fn tilted_along_t(sup: &SupportContact, n: [f64; 2], s: f64, d0: f64, e0: f64) -> Vec<f64> {
+    dofs(
+        sup,
+        &Field {
+            n,
+            d: vec![d0, s],
+            e: vec![e0, 1e-3],
+            ux: vec![0.0],
+            rx: vec![0.0],
+        },
+    )
+}
+
 fn forces(sup: &mut SupportContact, u: &[f64], v: &[f64]) -> Vec<f64> {
     let nd = sup.n_dofs();
     let mut f = vec![0.0; nd];
@@ -576,18 +550,7 @@ fn adherence_keeps_its_stretch_when_the_load_centroid_moves() {
     let nd = sup.n_dofs();
     let v = vec![0.0; nd];
     let s = 4e-3;
-    let at = |sup: &SupportContact, d0: f64, e0: f64| {
-        dofs(
-            sup,
-            &Field {
-                n,
-                d: vec![d0, s],
-                e: vec![e0, 1e-3],
-                ux: vec![0.0],
-                rx: vec![0.0],
-            },
-        )
-    };
+    let at = |sup: &SupportContact, d0: f64, e0: f64| tilted_along_t(sup, n, s, d0, e0);
     let e0 = 2e-6;
     let ua = at(&sup, 1.5 * C, e0);
     forces(&mut sup, &ua, &v);
@@ -756,18 +719,7 @@ fn a_contact_that_stops_sliding_holds_the_friction_force_it_had() {
     );
     let nd = sup.n_dofs();
     let s = 4e-3;
-    let at = |sup: &SupportContact, d0: f64, e0: f64| {
-        dofs(
-            sup,
-            &Field {
-                n,
-                d: vec![d0, s],
-                e: vec![e0, 1e-3],
-                ux: vec![0.0],
-                rx: vec![0.0],
-            },
-        )
-    };
+    let at = |sup: &SupportContact, d0: f64, e0: f64| tilted_along_t(sup, n, s, d0, e0);
     // a uniform velocity vt along t
     let along = |vt: f64| {
         let mut v = vec![0.0; nd];

@@ -2,6 +2,8 @@
 #![allow(dead_code)]
 #![allow(clippy::needless_range_loop)] // the modal sum indexes several arrays by mode
 
+pub mod poly;
+
 use fretsim_core::case::{Case, Spectrum};
 use fretsim_core::simulation::Prepared;
 use fretsim_core::tube::{dof_index, Dof};

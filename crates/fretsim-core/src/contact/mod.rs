@@ -531,13 +531,9 @@ impl SupportContact {
             } else {
                 &self.rows[k]
             };
-            let vs = [dot(&rows[0][..nd], v), dot(&rows[1][..nd], v)];
+            let vs = along_rows(rows, &v[..nd]);
             // (the spring-damper anchor is the only reader of the position)
-            let pos = if sdfm {
-                [dot(&rows[0][..nd], u), dot(&rows[1][..nd], u)]
-            } else {
-                [0.0; 2]
-            };
+            let pos = if sdfm { along_rows(rows, &u[..nd]) } else { [0.0; 2] };
             self.outputs[k].slide_velocity = vs;
             self.outputs[k].position = pos;
             let outcome = friction::trial(&self.friction, &self.slots[k], out.normal_n, vs, pos);
@@ -754,9 +750,9 @@ impl SupportContact {
             } else {
                 &self.rows[k]
             };
-            self.outputs[k].slide_velocity = [dot(&rows[0][..nd], &v[..nd]), dot(&rows[1][..nd], &v[..nd])];
+            self.outputs[k].slide_velocity = along_rows(rows, &v[..nd]);
             if sdfm {
-                self.outputs[k].position = [dot(&rows[0][..nd], &u[..nd]), dot(&rows[1][..nd], &u[..nd])];
+                self.outputs[k].position = along_rows(rows, &u[..nd]);
             }
         }
     }
@@ -974,6 +970,14 @@ fn test_uniform(mut seed: u64) -> impl FnMut() -> f64 {
 #[inline]
 fn norm2(x: [f64; 2]) -> f64 {
     (x[0] * x[0] + x[1] * x[1]).sqrt()
+}
+
+/// The two components `[t, a]` of the rows times `x` (the support's
+/// DOFs): a sliding velocity from velocities, a position from
+/// displacements.
+fn along_rows(rows: &KinematicRows, x: &[f64]) -> [f64; 2] {
+    let n = x.len();
+    [dot(&rows[0][..n], x), dot(&rows[1][..n], x)]
 }
 
 #[inline(always)]

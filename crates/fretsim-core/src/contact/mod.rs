@@ -215,6 +215,8 @@ pub struct SupportContact {
     /// Per slot: the last evaluation took the committed rows (a
     /// spring-damper contact in adherence).
     adherent: Vec<bool>,
+    /// Per slot: the kind of contact at the last committed step.
+    committed_kind: Vec<ContactType>,
 }
 
 /// A force-balance contact in the step's Coulomb problem.
@@ -327,6 +329,7 @@ impl SupportContact {
             max_coulomb_sweeps: 0,
             slid: vec![false; n_slots],
             adherent: vec![false; n_slots],
+            committed_kind: vec![ContactType::default(); n_slots],
         }
     }
 
@@ -757,6 +760,20 @@ impl SupportContact {
         }
     }
 
+    /// Whether the last evaluation found every slot as the last committed
+    /// step left it: in contact or not, of the same kind (point, edge,
+    /// segment), sticking or sliding, and no break-away latched within the
+    /// step. The force solve's estimate from the recent steps' contraction
+    /// holds only for an unchanged configuration (the map of the contact
+    /// forces is not smooth across a change).
+    pub(crate) fn configuration_unchanged(&self) -> bool {
+        self.slots.iter().zip(&self.outputs).zip(&self.committed_kind).all(|((slot, out), &kind)| {
+            let touching = out.normal_n > 0.0;
+            touching == slot.in_contact
+                && (!touching || (out.kind == kind && out.sticking == slot.sticking && !slot.latched))
+        })
+    }
+
     /// Commit the friction memory after a converged step.
     ///
     /// `u` are the contact DOFs at the end of the step. A spring-damper
@@ -792,6 +809,7 @@ impl SupportContact {
                 // (only the spring-damper adherence reads them)
                 self.committed_rows[k] = self.rows[k];
             }
+            self.committed_kind[k] = out.kind;
         }
     }
 

@@ -63,6 +63,13 @@ pub(super) struct PseudoForce<'a> {
     /// Contraction factor of the fixed-point iteration last measured (in
     /// an earlier step; 1 before any), the floor of this step's estimate.
     pub(super) contraction: f64,
+    /// Contraction factor of the first iteration's estimate
+    /// ([`Contractions::first_estimate`]; infinite: none).
+    pub(super) first_contraction: f64,
+    /// A measuring step ([`Contractions::needs_measurement`]): accepted
+    /// from its third iteration on (unless the force is reproduced to
+    /// round-off).
+    pub(super) measure: bool,
 }
 
 /// How a step's force solve went.
@@ -81,6 +88,9 @@ pub(super) struct Solve {
     /// The contraction factor this step measured (its last two
     /// fixed-point iterations; NaN with fewer than two).
     pub(super) contraction: f64,
+    /// The factor of its third or later residual to the one before (NaN
+    /// with fewer than three iterations; 1 when the fallbacks ran).
+    pub(super) late_contraction: f64,
 }
 
 /// Largest contraction factor of the fixed-point iteration for which its
@@ -98,18 +108,116 @@ pub(super) const ESTIMATE_MAX_CONTRACTION: f64 = 0.2;
 /// accuracy, one evaluation fewer whenever the iteration contracts fast
 /// (a stiff contact at the accuracy rule's step contracts by about 0.02 per
 /// iteration).
+///
+/// At the first iteration nothing is measured in the step: the bound is
+/// used with `first`, the largest factor the recent steps measured
+/// ([`Contractions::first_estimate`]; infinite when they do not vouch
+/// for it), so that a step whose first iterate was close enough is
+/// accepted after one evaluation.
 #[inline]
-pub(super) fn fixed_point_converged(dn: f64, fnrm: f64, d_prev: f64, floor: f64, tol: f64) -> bool {
+pub(super) fn fixed_point_converged(dn: f64, fnrm: f64, d_prev: f64, floor: f64, first: f64, tol: f64) -> bool {
     let bound = tol * tol * fnrm;
     if dn <= bound {
         return true;
     }
-    if !(d_prev.is_finite() && d_prev > 0.0) {
+    let rho = if d_prev.is_finite() && d_prev > 0.0 {
+        (dn / d_prev).sqrt().max(floor)
+    } else {
         // the first iteration: no contraction measured in this step
-        return false;
-    }
-    let rho = (dn / d_prev).sqrt().max(floor);
+        first
+    };
     rho < ESTIMATE_MAX_CONTRACTION && dn * (rho / (1.0 - rho)).powi(2) <= bound
+}
+
+/// Contraction factors measured in the last [`CONTRACTION_WINDOW`] steps
+/// that measured one, for the error estimate of [`fixed_point_converged`].
+///
+/// The factor of a step's first iteration is not measured in that step,
+/// so the estimate there is the largest of the window (one step's ratio
+/// of two residuals scatters: 0.004-0.04 in the paper's pressed lattice),
+/// and only while the window is full and recent: after
+/// [`CONTRACTION_REFRESH`] steps without a measurement, the next contact
+/// step is a measuring one and takes a third iteration. The window holds
+/// the ratio of the third residual to the second (or later ones), not of
+/// the second to the first: the contact forces do not contract alike in
+/// every direction (a force-balance friction force follows its normal
+/// force within one iteration, the normal force contracts by `K G`), and
+/// the first residual, which holds both, makes the second ratio an
+/// underestimate of the slowest one (by 4 on a pressed mass with friction,
+/// tests/first_iteration.rs). A stalled iteration (the fallbacks) counts
+/// as a factor of 1, which keeps the first-iteration estimate off until
+/// the window has forgotten it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Contractions {
+    recent: [f64; CONTRACTION_WINDOW],
+    filled: usize,
+    next: usize,
+    /// The factor last measured, at any iteration (1 before any): the
+    /// floor of a measured estimate.
+    last: f64,
+    /// Steps since the last measurement of the window.
+    unmeasured: u32,
+}
+
+/// Measured contraction factors that vouch for a first-iteration estimate.
+pub(super) const CONTRACTION_WINDOW: usize = 8;
+/// Steps without a measured contraction after which the first-iteration
+/// estimate is withheld and the next contact step measures one.
+pub(super) const CONTRACTION_REFRESH: u32 = 8;
+/// A residual this small relative to the force (squared: `dn` against
+/// `|F|^2`) is round-off: a ratio of it measures nothing.
+pub(super) const ROUND_OFF_RESIDUAL: f64 = 1e-24;
+
+impl Default for Contractions {
+    fn default() -> Self {
+        Contractions {
+            recent: [f64::INFINITY; CONTRACTION_WINDOW],
+            filled: 0,
+            next: 0,
+            last: 1.0,
+            unmeasured: u32::MAX,
+        }
+    }
+}
+
+impl Contractions {
+    /// The floor of a measured estimate: the factor last measured.
+    pub(super) fn floor(&self) -> f64 {
+        self.last
+    }
+
+    /// The next contact step must measure the window's factor (take a
+    /// third iteration): the window is not full, or not recent.
+    pub(super) fn needs_measurement(&self) -> bool {
+        self.filled < CONTRACTION_WINDOW || self.unmeasured >= CONTRACTION_REFRESH
+    }
+
+    /// The factor of the first iteration's estimate: the largest of the
+    /// window, or infinity (no estimate) while
+    /// [`Contractions::needs_measurement`].
+    pub(super) fn first_estimate(&self) -> f64 {
+        if self.needs_measurement() {
+            return f64::INFINITY;
+        }
+        self.recent.iter().fold(0.0f64, |m, &r| m.max(r))
+    }
+
+    /// Record a step's factors: `last` the ratio of its last two
+    /// residuals, `late` that of its third or later residual to the one
+    /// before (NaN: not measured).
+    pub(super) fn record(&mut self, last: f64, late: f64) {
+        if !last.is_nan() {
+            self.last = last;
+        }
+        if late.is_nan() {
+            self.unmeasured = self.unmeasured.saturating_add(1);
+            return;
+        }
+        self.recent[self.next] = late;
+        self.next = (self.next + 1) % CONTRACTION_WINDOW;
+        self.filled = (self.filled + 1).min(CONTRACTION_WINDOW);
+        self.unmeasured = 0;
+    }
 }
 
 /// Fixed-point iterations after which a slowly contracting iteration
@@ -392,6 +500,7 @@ pub(super) fn pseudo_force(
             worst_support: 0,
             work: 0.0,
             contraction: f64::NAN,
+            late_contraction: f64::NAN,
         };
     }
     for &a in p.active {
@@ -412,6 +521,7 @@ pub(super) fn pseudo_force(
     let mut converged;
     let mut history = [f64::INFINITY; 4];
     let mut contraction = f64::NAN;
+    let mut late_contraction = f64::NAN;
     let mut t = Trial {
         u_star,
         v_star,
@@ -427,8 +537,22 @@ pub(super) fn pseudo_force(
         let d_prev = history[3];
         if d_prev.is_finite() && d_prev > 0.0 {
             contraction = (dn / d_prev).sqrt();
+            if iters >= 3 && d_prev > ROUND_OFF_RESIDUAL * fnrm {
+                late_contraction = contraction;
+            }
         }
-        converged = fixed_point_converged(dn, fnrm, d_prev, p.contraction, p.tol);
+        // the recent steps' factor vouches for the first iteration only in
+        // the contact configuration they measured it in
+        let first = if iters == 1
+            && p.first_contraction < ESTIMATE_MAX_CONTRACTION
+            && supports.iter().all(|s| s.configuration_unchanged())
+        {
+            p.first_contraction
+        } else {
+            f64::INFINITY
+        };
+        converged = fixed_point_converged(dn, fnrm, d_prev, p.contraction, first, p.tol)
+            && (!p.measure || iters >= 3 || dn <= ROUND_OFF_RESIDUAL * fnrm);
         std::mem::swap(&mut f_old, &mut f_new);
         if converged {
             break;
@@ -446,6 +570,7 @@ pub(super) fn pseudo_force(
                 newton_iters += n.max(1);
                 converged = ok;
             }
+            late_contraction = 1.0;
             break;
         }
     }
@@ -492,5 +617,6 @@ pub(super) fn pseudo_force(
         worst_support,
         work,
         contraction,
+        late_contraction,
     }
 }

@@ -160,7 +160,10 @@ pub struct EnergyTerms {
     pub contact_work_j: f64,
 }
 
-/// The modal Newmark pseudo-force integrator.
+/// The modal Newmark pseudo-force integrator. (`Clone` takes its whole
+/// state, the force solve's memory of recent contraction factors
+/// included: a clone steps as the original would.)
+#[derive(Debug, Clone)]
 pub struct Integrator {
     sys: ModalSystem,
     dt: f64,
@@ -186,8 +189,8 @@ pub struct Integrator {
     g_res: Vec<f64>,
     tol: f64,
     max_iter: u32,
-    /// Last measured contraction factor of the fixed-point iteration.
-    contraction: f64,
+    /// Contraction factors of the fixed-point iteration in recent steps.
+    contractions: Contractions,
     /// Iteration counters.
     pub stats: IterationStats,
     /// Energy accumulators (reset by the driver at the end of the transient).
@@ -215,6 +218,7 @@ pub struct Integrator {
 
 /// A linear system without contact stepped inside the integrator's
 /// prediction pass (same modes, same forcing), observing some DOFs.
+#[derive(Debug, Clone)]
 struct Companion {
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -298,7 +302,7 @@ impl Integrator {
             g_res: vec![0.0; na],
             tol,
             max_iter: max_iter.max(1),
-            contraction: 1.0,
+            contractions: Contractions::default(),
             stats: IterationStats::default(),
             energy: EnergyTerms::default(),
             track_energy: true,
@@ -455,7 +459,19 @@ impl Integrator {
                     tol: self.tol,
                     max_iter: self.max_iter,
                     motion_test: self.motion_test,
-                    contraction: self.contraction,
+                    contraction: self.contractions.floor(),
+                    // (not on the motion: the map of indeterminate forces
+                    // does not contract along the directions `G` cannot
+                    // see, and one evaluation there lets the contact's
+                    // energy drift; measured: -1.4e-9 W against an input of
+                    // 1.2e-12 W with one mode per plane in the pressed
+                    // lattice)
+                    first_contraction: if self.motion_test {
+                        f64::INFINITY
+                    } else {
+                        self.contractions.first_estimate()
+                    },
+                    measure: !self.motion_test && self.contractions.needs_measurement(),
                 },
                 &self.u_star,
                 &mut self.v_star,
@@ -472,9 +488,7 @@ impl Integrator {
                 supports,
             );
             iters = out.iters;
-            if out.contraction.is_finite() {
-                self.contraction = out.contraction;
-            }
+            self.contractions.record(out.contraction, out.late_contraction);
             if out.newton > 0 {
                 self.stats.newton_steps += 1;
                 self.stats.newton_iterations += out.newton as u64;
@@ -681,23 +695,24 @@ mod tests {
             // dn with dn (rho / (1 - rho))^2 = side * bound, rho = 0.1
             let dn = side * bound / factor;
             let d_prev = dn / 0.01;
-            assert_eq!(fixed_point_converged(dn, fnrm, d_prev, 0.0, tol), accept, "{side}");
+            assert_eq!(fixed_point_converged(dn, fnrm, d_prev, 0.0, f64::INFINITY, tol), accept, "{side}");
         }
         // rho exactly at the limit, by measurement or by the floor: the
         // plain test only
         let dn = 2.0 * bound;
-        assert!(!fixed_point_converged(dn, fnrm, dn / 0.04, 0.0, tol));
+        assert!(!fixed_point_converged(dn, fnrm, dn / 0.04, 0.0, f64::INFINITY, tol));
         assert!(!fixed_point_converged(
             dn,
             fnrm,
             dn / 1e-6,
             ESTIMATE_MAX_CONTRACTION,
+            f64::INFINITY,
             tol
         ));
-        assert!(fixed_point_converged(dn, fnrm, dn / 1e-6, 0.0, tol));
+        assert!(fixed_point_converged(dn, fnrm, dn / 1e-6, 0.0, f64::INFINITY, tol));
         // the first iteration of a step: the plain test only
-        assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 0.0, tol));
-        assert!(fixed_point_converged(0.5 * bound, fnrm, f64::INFINITY, 0.0, tol));
+        assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 0.0, f64::INFINITY, tol));
+        assert!(fixed_point_converged(0.5 * bound, fnrm, f64::INFINITY, 0.0, f64::INFINITY, tol));
     }
 
     #[test]
@@ -720,7 +735,7 @@ mod tests {
                     let g = c + a * f;
                     let dn = (g - f) * (g - f);
                     let ok = if estimate {
-                        fixed_point_converged(dn, g * g, d_prev, floor, tol)
+                        fixed_point_converged(dn, g * g, d_prev, floor, f64::INFINITY, tol)
                     } else {
                         dn <= tol * tol * g * g
                     };
@@ -749,6 +764,93 @@ mod tests {
                 assert_eq!(k_est, k_plain, "a = {a}: the estimate must not be used");
             }
         }
+    }
+
+    /// The first iteration of a step, with the factor the recent steps
+    /// measured: accepted exactly when `rho / (1 - rho) |F(f_0) - f_0| <=
+    /// eps_F |F(f_0)|` (on either side of it), never with a factor of 0.2
+    /// or more, nor without one (infinite).
+    #[test]
+    fn the_first_iteration_uses_the_recent_steps_factor() {
+        let (tol, fnrm) = (1e-4, 9.0);
+        let bound = tol * tol * fnrm;
+        for rho in [0.004f64, 0.03, 0.15] {
+            let factor = (rho / (1.0 - rho)).powi(2);
+            for (side, accept) in [(1.02, false), (0.98, true)] {
+                let dn = side * bound / factor;
+                assert_eq!(
+                    fixed_point_converged(dn, fnrm, f64::INFINITY, 1.0, rho, tol),
+                    accept,
+                    "rho {rho}, side {side}"
+                );
+            }
+        }
+        let dn = 1.5 * bound;
+        assert!(fixed_point_converged(dn, fnrm, f64::INFINITY, 1.0, 0.1, tol));
+        assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 1.0, ESTIMATE_MAX_CONTRACTION, tol));
+        assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 1.0, f64::INFINITY, tol));
+        // from the second iteration on, the measured ratio, not the recent one
+        assert!(!fixed_point_converged(dn, fnrm, dn / 0.25, 0.0, 0.001, tol));
+    }
+
+    /// The first-iteration factor is the largest of the last eight
+    /// measured late ratios (third residual to second, or later), offered
+    /// only once eight were measured and until eight steps in a row
+    /// measure none (then the next step must measure); the floor of a
+    /// measured estimate is the last ratio of any step, late or not.
+    #[test]
+    fn the_first_iteration_factor_is_the_largest_recent_one_while_recent() {
+        let mut c = Contractions::default();
+        assert_eq!(c.floor(), 1.0);
+        assert_eq!(c.first_estimate(), f64::INFINITY);
+        assert!(c.needs_measurement());
+        let factors = [0.01, 0.02, 0.005, 0.04, 0.01, 0.02, 0.03];
+        for &r in &factors {
+            c.record(r, r);
+            assert_eq!(c.first_estimate(), f64::INFINITY, "after {r}");
+            assert!(c.needs_measurement());
+            assert_eq!(c.floor(), r);
+        }
+        c.record(0.015, 0.015);
+        assert!(!c.needs_measurement());
+        assert_eq!(c.first_estimate(), 0.04);
+        assert_eq!(c.floor(), 0.015);
+        // a step of two iterations: the floor, not the window
+        c.record(0.001, f64::NAN);
+        assert_eq!(c.floor(), 0.001);
+        assert_eq!(c.first_estimate(), 0.04);
+        // the 0.04 leaves the window after eight more
+        for _ in 0..4 {
+            c.record(0.002, 0.002);
+        }
+        assert_eq!(c.first_estimate(), 0.03);
+        for _ in 0..4 {
+            c.record(0.002, 0.002);
+        }
+        assert_eq!(c.first_estimate(), 0.002);
+        // a stalled step (late factor 1) is remembered for eight measurements
+        c.record(0.95, 1.0);
+        assert_eq!(c.first_estimate(), 1.0);
+        for _ in 0..7 {
+            c.record(0.002, 0.002);
+        }
+        assert_eq!(c.first_estimate(), 1.0);
+        c.record(0.002, 0.002);
+        assert_eq!(c.first_estimate(), 0.002);
+        // steps without a late measurement: the estimate for eight of
+        // them, withheld from then on, back at the next measurement
+        for k in 0..CONTRACTION_REFRESH {
+            assert_eq!(c.first_estimate(), 0.002, "{k} unmeasured");
+            assert!(!c.needs_measurement());
+            c.record(f64::NAN, f64::NAN);
+            assert_eq!(c.floor(), 0.002);
+        }
+        assert_eq!(c.first_estimate(), f64::INFINITY);
+        assert!(c.needs_measurement());
+        c.record(0.004, f64::NAN);
+        assert!(c.needs_measurement());
+        c.record(0.003, 0.003);
+        assert_eq!(c.first_estimate(), 0.003);
     }
 
     #[test]

@@ -1,0 +1,143 @@
+//! The force solve's acceptance after one evaluation: a step whose first
+//! iterate (the force extrapolated from the last two steps) was close
+//! enough is accepted with the error estimate `rho / (1 - rho) |F(f_0) -
+//! f_0| <= eps_F |F(f_0)|`, `rho` the largest contraction factor of the
+//! recent steps (docs/theory.md §4). These tests step a 1 kg mass pressed
+//! on a stop (K = 1e7 N/m) by a static force of 10 N with a 100 Hz
+//! modulation, at a step whose contraction factor `K dt^2 / 4m` is 0.02,
+//! and compare every step's accepted force with the fixed point of the
+//! same step solved from the same state to 1e-13.
+
+use fretsim_core::case::Friction;
+use fretsim_core::canonical::{rigid_mass_on_a_stop, single_node_stop};
+use fretsim_core::contact::SupportContact;
+use fretsim_core::integrator::{Integrator, State};
+
+const M: f64 = 1.0; // kg (the carrier's unit modal mass)
+const K: f64 = 1.0e7; // N/m
+const FN: f64 = 10.0; // N
+const EPS_F: f64 = 1.0e-4;
+
+/// The step of contraction factor `rho = K dt^2 / (4 m)` on the stop.
+fn dt_for(rho: f64) -> f64 {
+    (4.0 * M * rho / K).sqrt()
+}
+
+struct Record {
+    /// Largest `|f - f*| / |f*|` over the steps, in units of eps_F.
+    worst: f64,
+    /// Steps accepted after one evaluation, of `steps`.
+    single: u64,
+    steps: u64,
+}
+
+/// Step the mass with eps_F = 1e-4 under the modal loads `load(t)` and,
+/// from the same state before each step, a copy of the supports with a
+/// solve to 1e-13; compare the forces of each step.
+fn pressed_mass(friction: Friction, alpha: f64, rho: f64, load: impl Fn(f64) -> [f64; 2], steps: usize) -> Record {
+    let dt = dt_for(rho);
+    let mut supports: Vec<SupportContact> = vec![single_node_stop(0.0, K, alpha, friction)];
+    let mut loose = Integrator::new(rigid_mass_on_a_stop(), dt, EPS_F, 100, &mut supports);
+    let mut tight_supports = supports.clone();
+    let mut tight = Integrator::new(rigid_mass_on_a_stop(), dt, 1e-13, 200, &mut tight_supports);
+    let mut st: State = loose.initial_state(vec![FN / K, 0.0], vec![0.0, 0.0], &load(0.0), &mut supports);
+    let mut worst = 0.0f64;
+    let mut single = 0;
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let mut st_ref = st.clone();
+        let mut sup_ref = supports.clone();
+        tight.step(&mut st_ref, &load(t), &mut sup_ref);
+        let before = loose.stats.total_iterations;
+        loose.step(&mut st, &load(t), &mut supports);
+        if loose.stats.total_iterations - before == 1 {
+            single += 1;
+        }
+        let norm = st_ref.f_c.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let err = st.f_c.iter().zip(&st_ref.f_c).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        assert!(norm > 0.0, "the mass stays on the stop (step {k})");
+        // after the first steps, where nothing was measured yet
+        if k > 20 {
+            worst = worst.max(err / norm / EPS_F);
+        }
+    }
+    assert_eq!(loose.stats.capped_steps, 0);
+    Record {
+        worst,
+        single,
+        steps: steps as u64,
+    }
+}
+
+/// The modulated press: `FN (1 + a sin(2 pi 100 t))` along the stop's
+/// normal, and a pull `p FN sin(2 pi 30 t)` along it.
+fn press(a: f64, p: f64) -> impl Fn(f64) -> [f64; 2] {
+    move |t: f64| {
+        let w = 2.0 * std::f64::consts::PI;
+        [FN * (1.0 + a * (w * 100.0 * t).sin()), p * FN * (w * 30.0 * t).sin()]
+    }
+}
+
+/// A linear stop without friction or damping: the step's map `f -> F(f)`
+/// is affine with the factor `K G = rho`, so the estimate is exact and the
+/// accepted force is within eps_F of the fixed point. The steps accepted
+/// after one evaluation are those whose extrapolated force was close
+/// enough: at most eight in nine (a measuring step after eight without a
+/// measurement), and at least a quarter for the fast contractions (the
+/// undamped 500 Hz oscillation of the mass on the stop, 11-45 steps per
+/// period, keeps the extrapolation from doing better); with `rho = 0.1`
+/// the bound is 11 times looser than the residual, and few pass.
+#[test]
+fn a_linear_stop_accepts_after_one_evaluation_within_the_tolerance() {
+    let runs: Vec<_> = [0.005, 0.02, 0.1]
+        .into_iter()
+        .map(|rho| {
+            let r = pressed_mass(Friction::None, 0.0, rho, press(0.5, 0.0), 3000);
+            let share = r.single as f64 / r.steps as f64;
+            eprintln!(
+                "rho {rho}: largest error {:.3} eps_F, {:.3} of the steps after one evaluation",
+                r.worst, share
+            );
+            (rho, r.worst, share)
+        })
+        .collect();
+    for (rho, worst, share) in runs {
+        assert!(worst <= 1.0 + 1e-6, "rho {rho}: error {worst} eps_F");
+        assert!(share <= 8.0 / 9.0 + 0.01, "rho {rho}: {share}");
+        if rho <= 0.02 {
+            assert!(share > 0.25, "rho {rho}: {share}");
+        }
+    }
+}
+
+/// Nonlinear maps: Hunt-Crossley damping (alpha = 0.5 s/m) and
+/// force-balance friction with a pull that makes the mass stick and slip
+/// (up to 1.5 mu Fn). The estimate is no longer exact; the accepted force
+/// must stay within 1.5 eps_F of the fixed point (measured: 0.96). With the
+/// window's factor taken from the ratio of the second residual to the
+/// first, which the friction force's one-iteration convergence makes an
+/// underestimate, the friction cases reached 4.0 eps_F.
+#[test]
+fn damping_and_stick_slip_keep_the_accepted_force_within_the_tolerance() {
+    let fbfm = Friction::ForceBalance {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        v0_m_per_s: 1e-4,
+    };
+    let runs: Vec<_> = [(Friction::None, 0.5, 0.0), (fbfm, 0.0, 0.15), (fbfm, 0.5, 0.15)]
+        .into_iter()
+        .map(|(friction, alpha, pull)| {
+            let r = pressed_mass(friction, alpha, 0.02, press(0.5, pull), 3000);
+            let share = r.single as f64 / r.steps as f64;
+            eprintln!(
+                "{friction:?}, alpha {alpha}: largest error {:.3} eps_F, {:.3} after one evaluation",
+                r.worst, share
+            );
+            (friction, alpha, r.worst, share)
+        })
+        .collect();
+    for (friction, alpha, worst, share) in runs {
+        assert!(worst <= 1.5, "{friction:?}, alpha {alpha}: error {worst} eps_F");
+        assert!(share > 0.25, "{friction:?}, alpha {alpha}: {share}");
+    }
+}

@@ -8,8 +8,8 @@
 //! and compare every step's accepted force with the fixed point of the
 //! same step solved from the same state to 1e-13.
 
-use fretsim_core::case::Friction;
 use fretsim_core::canonical::{rigid_mass_on_a_stop, single_node_stop};
+use fretsim_core::case::Friction;
 use fretsim_core::contact::SupportContact;
 use fretsim_core::integrator::{Integrator, State};
 
@@ -54,7 +54,13 @@ fn pressed_mass(friction: Friction, alpha: f64, rho: f64, load: impl Fn(f64) -> 
             single += 1;
         }
         let norm = st_ref.f_c.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let err = st.f_c.iter().zip(&st_ref.f_c).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        let err = st
+            .f_c
+            .iter()
+            .zip(&st_ref.f_c)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
         assert!(norm > 0.0, "the mass stays on the stop (step {k})");
         // after the first steps, where nothing was measured yet
         if k > 20 {
@@ -82,7 +88,7 @@ fn press(a: f64, p: f64) -> impl Fn(f64) -> [f64; 2] {
 /// is affine with the factor `K G = rho`, so the estimate is exact and the
 /// accepted force is within eps_F of the fixed point. The steps accepted
 /// after one evaluation are those whose extrapolated force was close
-/// enough: at most eight in nine (a measuring step after eight without a
+/// enough: at most 32 in 33 (a measuring step after 32 without a
 /// measurement), and at least a quarter for the fast contractions (the
 /// undamped 500 Hz oscillation of the mass on the stop, 11-45 steps per
 /// period, keeps the extrapolation from doing better); with `rho = 0.1`
@@ -103,7 +109,7 @@ fn a_linear_stop_accepts_after_one_evaluation_within_the_tolerance() {
         .collect();
     for (rho, worst, share) in runs {
         assert!(worst <= 1.0 + 1e-6, "rho {rho}: error {worst} eps_F");
-        assert!(share <= 8.0 / 9.0 + 0.01, "rho {rho}: {share}");
+        assert!(share <= 32.0 / 33.0 + 0.001, "rho {rho}: {share}");
         if rho <= 0.02 {
             assert!(share > 0.25, "rho {rho}: {share}");
         }

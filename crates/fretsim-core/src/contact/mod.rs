@@ -767,11 +767,15 @@ impl SupportContact {
     /// holds only for an unchanged configuration (the map of the contact
     /// forces is not smooth across a change).
     pub(crate) fn configuration_unchanged(&self) -> bool {
-        self.slots.iter().zip(&self.outputs).zip(&self.committed_kind).all(|((slot, out), &kind)| {
-            let touching = out.normal_n > 0.0;
-            touching == slot.in_contact
-                && (!touching || (out.kind == kind && out.sticking == slot.sticking && !slot.latched))
-        })
+        self.slots
+            .iter()
+            .zip(&self.outputs)
+            .zip(&self.committed_kind)
+            .all(|((slot, out), &kind)| {
+                let touching = out.normal_n > 0.0;
+                touching == slot.in_contact
+                    && (!touching || (out.kind == kind && out.sticking == slot.sticking && !slot.latched))
+            })
     }
 
     /// Commit the friction memory after a converged step.

@@ -91,6 +91,9 @@ pub(super) struct Solve {
     /// The factor of its third or later residual to the one before (NaN
     /// with fewer than three iterations; 1 when the fallbacks ran).
     pub(super) late_contraction: f64,
+    /// Its first residual relative to the force, `|F(f_0) - f_0| / |F(f_0)|`
+    /// (NaN in free flight).
+    pub(super) first_residual: f64,
 }
 
 /// Largest contraction factor of the fixed-point iteration for which its
@@ -157,13 +160,22 @@ pub(super) struct Contractions {
     last: f64,
     /// Steps since the last measurement of the window.
     unmeasured: u32,
+    /// Contact steps since the last whose first iterate the estimate could
+    /// have accepted ([`Contractions::record_first`]).
+    implausible: u32,
 }
 
 /// Measured contraction factors that vouch for a first-iteration estimate.
 pub(super) const CONTRACTION_WINDOW: usize = 8;
 /// Steps without a measured contraction after which the first-iteration
 /// estimate is withheld and the next contact step measures one.
-pub(super) const CONTRACTION_REFRESH: u32 = 8;
+pub(super) const CONTRACTION_REFRESH: u32 = 32;
+/// A measuring step is taken only if one of this many contact steps
+/// before it had a first residual the estimate could have accepted.
+pub(super) const PLAUSIBLE_MEMORY: u32 = 16;
+/// The factor a first residual is judged by while the window holds none:
+/// a typical one of a stiff contact at the accuracy rule's step.
+pub(super) const TYPICAL_CONTRACTION: f64 = 0.05;
 /// A residual this small relative to the force (squared: `dn` against
 /// `|F|^2`) is round-off: a ratio of it measures nothing.
 pub(super) const ROUND_OFF_RESIDUAL: f64 = 1e-24;
@@ -176,6 +188,7 @@ impl Default for Contractions {
             next: 0,
             last: 1.0,
             unmeasured: u32::MAX,
+            implausible: u32::MAX,
         }
     }
 }
@@ -190,6 +203,40 @@ impl Contractions {
     /// third iteration): the window is not full, or not recent.
     pub(super) fn needs_measurement(&self) -> bool {
         self.filled < CONTRACTION_WINDOW || self.unmeasured >= CONTRACTION_REFRESH
+    }
+
+    /// A contact step should measure the window's factor: it
+    /// [needs one](Contractions::needs_measurement), and a recent step's
+    /// first iterate was close enough that the estimate would have taken it.
+    /// (At a tolerance the first iterate never meets, a measuring step's
+    /// third evaluation would buy nothing.)
+    pub(super) fn should_measure(&self) -> bool {
+        self.needs_measurement() && self.plausible()
+    }
+
+    /// One of the last [`PLAUSIBLE_MEMORY`] contact steps had a first
+    /// residual the estimate could have accepted.
+    pub(super) fn plausible(&self) -> bool {
+        self.implausible < PLAUSIBLE_MEMORY
+    }
+
+    /// Record a contact step's first residual relative to its force (NaN:
+    /// none), against the tolerance: plausible when the window's factor
+    /// (or [`TYPICAL_CONTRACTION`] while it has none) would have accepted
+    /// it.
+    pub(super) fn record_first(&mut self, first_residual: f64, tol: f64) {
+        if first_residual.is_nan() {
+            return;
+        }
+        let rho = match self.first_estimate() {
+            r if r < ESTIMATE_MAX_CONTRACTION => r,
+            _ => TYPICAL_CONTRACTION,
+        };
+        if first_residual * rho / (1.0 - rho) <= tol {
+            self.implausible = 0;
+        } else {
+            self.implausible = self.implausible.saturating_add(1);
+        }
     }
 
     /// The factor of the first iteration's estimate: the largest of the
@@ -501,6 +548,7 @@ pub(super) fn pseudo_force(
             work: 0.0,
             contraction: f64::NAN,
             late_contraction: f64::NAN,
+            first_residual: f64::NAN,
         };
     }
     for &a in p.active {
@@ -522,6 +570,7 @@ pub(super) fn pseudo_force(
     let mut history = [f64::INFINITY; 4];
     let mut contraction = f64::NAN;
     let mut late_contraction = f64::NAN;
+    let mut first_residual = f64::NAN;
     let mut t = Trial {
         u_star,
         v_star,
@@ -535,6 +584,9 @@ pub(super) fn pseudo_force(
         iters += 1;
         let (dn, fnrm) = evaluate_at(&p, &mut t, f_old, f_new, supports);
         let d_prev = history[3];
+        if iters == 1 {
+            first_residual = if fnrm > 0.0 { (dn / fnrm).sqrt() } else { 0.0 };
+        }
         if d_prev.is_finite() && d_prev > 0.0 {
             contraction = (dn / d_prev).sqrt();
             if iters >= 3 && d_prev > ROUND_OFF_RESIDUAL * fnrm {
@@ -618,5 +670,6 @@ pub(super) fn pseudo_force(
         work,
         contraction,
         late_contraction,
+        first_residual,
     }
 }

@@ -471,7 +471,7 @@ impl Integrator {
                     } else {
                         self.contractions.first_estimate()
                     },
-                    measure: !self.motion_test && self.contractions.needs_measurement(),
+                    measure: !self.motion_test && self.contractions.should_measure(),
                 },
                 &self.u_star,
                 &mut self.v_star,
@@ -488,6 +488,7 @@ impl Integrator {
                 supports,
             );
             iters = out.iters;
+            self.contractions.record_first(out.first_residual, self.tol);
             self.contractions.record(out.contraction, out.late_contraction);
             if out.newton > 0 {
                 self.stats.newton_steps += 1;
@@ -695,7 +696,11 @@ mod tests {
             // dn with dn (rho / (1 - rho))^2 = side * bound, rho = 0.1
             let dn = side * bound / factor;
             let d_prev = dn / 0.01;
-            assert_eq!(fixed_point_converged(dn, fnrm, d_prev, 0.0, f64::INFINITY, tol), accept, "{side}");
+            assert_eq!(
+                fixed_point_converged(dn, fnrm, d_prev, 0.0, f64::INFINITY, tol),
+                accept,
+                "{side}"
+            );
         }
         // rho exactly at the limit, by measurement or by the floor: the
         // plain test only
@@ -712,7 +717,14 @@ mod tests {
         assert!(fixed_point_converged(dn, fnrm, dn / 1e-6, 0.0, f64::INFINITY, tol));
         // the first iteration of a step: the plain test only
         assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 0.0, f64::INFINITY, tol));
-        assert!(fixed_point_converged(0.5 * bound, fnrm, f64::INFINITY, 0.0, f64::INFINITY, tol));
+        assert!(fixed_point_converged(
+            0.5 * bound,
+            fnrm,
+            f64::INFINITY,
+            0.0,
+            f64::INFINITY,
+            tol
+        ));
     }
 
     #[test]
@@ -787,7 +799,14 @@ mod tests {
         }
         let dn = 1.5 * bound;
         assert!(fixed_point_converged(dn, fnrm, f64::INFINITY, 1.0, 0.1, tol));
-        assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 1.0, ESTIMATE_MAX_CONTRACTION, tol));
+        assert!(!fixed_point_converged(
+            dn,
+            fnrm,
+            f64::INFINITY,
+            1.0,
+            ESTIMATE_MAX_CONTRACTION,
+            tol
+        ));
         assert!(!fixed_point_converged(dn, fnrm, f64::INFINITY, 1.0, f64::INFINITY, tol));
         // from the second iteration on, the measured ratio, not the recent one
         assert!(!fixed_point_converged(dn, fnrm, dn / 0.25, 0.0, 0.001, tol));
@@ -851,6 +870,46 @@ mod tests {
         assert!(c.needs_measurement());
         c.record(0.003, 0.003);
         assert_eq!(c.first_estimate(), 0.003);
+    }
+
+    /// A step measures the window's factor (a third evaluation) only while
+    /// one of the last [`PLAUSIBLE_MEMORY`] contact steps had a first
+    /// residual the estimate could have accepted: `r rho / (1 - rho) <=
+    /// eps_F`, with the window's factor, or 0.05 while it holds none.
+    #[test]
+    fn a_step_measures_only_where_one_evaluation_could_do() {
+        let mut c = Contractions::default();
+        assert!(c.needs_measurement());
+        assert!(!c.should_measure(), "nothing plausible seen yet");
+        let typical = TYPICAL_CONTRACTION / (1.0 - TYPICAL_CONTRACTION);
+        // just inside and just outside the bound at eps_F = 1e-4
+        c.record_first(0.99e-4 / typical, 1e-4);
+        assert!(c.should_measure());
+        c.record_first(f64::NAN, 1e-4);
+        assert!(c.should_measure(), "free flight changes nothing");
+        for k in 0..PLAUSIBLE_MEMORY {
+            assert!(c.should_measure(), "{k} implausible steps");
+            c.record_first(1.01e-4 / typical, 1e-4);
+        }
+        assert!(!c.should_measure());
+        // the same residuals at eps_F = 1e-6: never plausible
+        let mut c = Contractions::default();
+        for _ in 0..100 {
+            c.record_first(1e-3, 1e-6);
+        }
+        assert!(!c.should_measure());
+        // with a full window, its largest factor judges: 3e-3 at rho = 0.01
+        // passes 1e-4 (3.03e-5), at the typical 0.05 it would not (1.58e-4)
+        for _ in 0..CONTRACTION_WINDOW {
+            c.record(0.01, 0.01);
+        }
+        assert!(!c.needs_measurement());
+        assert!(!c.plausible());
+        c.record_first(3e-3, 1e-4);
+        assert!(c.plausible());
+        let mut d = Contractions::default();
+        d.record_first(3e-3, 1e-4);
+        assert!(!d.plausible());
     }
 
     #[test]

@@ -330,7 +330,7 @@ pub struct SolverSpec {
     /// (a tenth of the highest retained period).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt_rule: Option<String>,
-    /// Pseudo-force tolerance eps_F; default 1e-6.
+    /// Pseudo-force tolerance eps_F; default 1e-4.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
     /// Iteration cap per step; default 50.

@@ -58,8 +58,9 @@ pub const DEFAULT_SDFM_STIFFNESS_N_PER_M: f64 = 1.0e5;
 pub const DEFAULT_SDFM_DAMPING_N_S_PER_M: f64 = 0.0;
 /// Default transient, as a fraction of the duration.
 pub const DEFAULT_TRANSIENT_FRACTION: f64 = 0.1;
-/// Default pseudo-force tolerance eps_F.
-pub const DEFAULT_TOLERANCE: f64 = 1.0e-6;
+/// Default pseudo-force tolerance eps_F (docs/theory.md §4: the studies'
+/// statistics agree with eps_F = 1e-6 within their standard errors).
+pub const DEFAULT_TOLERANCE: f64 = 1.0e-4;
 /// Default iteration cap per step.
 pub const DEFAULT_MAX_ITERATIONS: usize = 50;
 /// Distance (m) within which an `x_m` must match a node, and by which a

@@ -640,7 +640,11 @@ fn check_summary_values(v: &serde_json::Value) {
     check_work_rate_split(s);
     let r = num(&s["contact_ratio"]);
     let (rs, re) = (num(&seg["contact_ratio"]), num(&edge["contact_ratio"]));
-    assert!(r >= rs.max(re) && r <= rs + re, "contact ratio {r} from {rs} and {re}");
+    // (to round-off: the three ratios are sums of step counts times dt / T)
+    assert!(
+        r >= rs.max(re) * (1.0 - 1e-12) && r <= (rs + re) * (1.0 + 1e-12),
+        "contact ratio {r} from {rs} and {re}"
+    );
     let rms = &s["rms_displacement_m"];
     same(
         num(&rms["resultant"]).powi(2),

@@ -466,7 +466,9 @@ impl Integrator {
                     // energy drift; measured: -1.4e-9 W against an input of
                     // 1.2e-12 W with one mode per plane in the pressed
                     // lattice)
-                    first_contraction: if self.motion_test {
+                    // (nor where no recent first iterate came close: the
+                    // configuration check would be spent for nothing)
+                    first_contraction: if self.motion_test || !self.contractions.plausible() {
                         f64::INFINITY
                     } else {
                         self.contractions.first_estimate()

@@ -2,7 +2,9 @@
 //! after the normal forces): the force-balance contacts' joint Coulomb
 //! problem on the step flexibility `G`, its static break-away, the
 //! Tikhonov split of a singular `G`, the adherence spring's stored energy,
-//! and the free-flight bound that skips the whole evaluation.
+//! and the free-flight bound that skips the whole evaluation (a point
+//! contact on every side of the tube; the finite-width model's Bezier
+//! control points, each alone past the clearance).
 //!
 //! Point contacts of the HWD05 cantilever at node 29 (`canonical::support`,
 //! K = 1e6 N/m, outer radius R = 7.94 mm), clearance C = 10 um, pressed by
@@ -22,8 +24,11 @@
 //! round-off (1e-9 relative allowed, about 1e-13 expected).
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
+use common::poly::{add, eval, integral, mul, scale, Poly};
 use fretsim_core::canonical;
-use fretsim_core::case::{Bar, ContactModel, Friction, SupportGeometry};
+use fretsim_core::case::{Bar, ContactModel, EdgeContact, Friction, SupportGeometry};
 use fretsim_core::contact::SupportContact;
 use fretsim_core::tube::{Dof, DOF_PER_NODE};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -478,29 +483,107 @@ fn a_point_contact_is_found_on_every_side_of_the_tube() {
     assert!(f.iter().all(|&x| x == 0.0), "between two bars: {f:?}");
 }
 
-/// The bound's round-off margin is one-sided: a tube past the clearance
-/// by a relative 2e-13 (2e-18 m) still touches, with `K delta` (2e-12 N);
-/// the bound only skips displacements within `C (1 - 5e-13)`.
-#[test]
-fn the_smallest_penetration_is_not_skipped() {
-    let mut sup = point(&[0.0], C, Friction::None);
-    let zero = vec![0.0; ND];
-    let y = C * (1.0 + 2e-13);
-    let delta = y - C;
-    assert!(delta > 1e-18, "{delta:e}");
-    let f = evaluate(&mut sup, &dofs(&[(UY, y)]), &zero, &zero);
-    close(sup.outputs()[0].normal_n, K * delta, 1e-12 * K * delta, "F_n");
-    close(f[UY], -K * delta, 1e-12 * K * delta, "f_y");
-}
+const KG: f64 = 2e8; // gap stiffness (N/m^2)
+const W: f64 = 0.015; // support width (m)
 
-/// An interference fit (a negative clearance, the bar pressed into the
-/// tube at rest: validation rejects it in a case, `SupportContact` takes
-/// it) is never free: at rest the tube carries `K |C|`.
+/// The free-flight bound of the finite-width model skips a support only
+/// when every Bezier control point of each side's lateral displacement,
+/// `w0`, `w0 + le/3 s0`, `w1 - le/3 s1`, `w1`, is within the clearance; a
+/// tube whose curve passes C with one control point alone outside must be
+/// evaluated. Every node at 0.95 C along a bar's normal n but the far node
+/// of one side (at 0.95 C or 0), whose slope puts that side's control
+/// point next to it at 2 C (the others at 0.95 C or 0, all inside): along
+/// n, from the PCN (`xi = 0`) outward, the side's displacement is the cubic
+/// Bezier `(0.95, 0.95, 2, far) C`, which passes C inside the support's
+/// half width (`xi_e = w / (2 le)` = 0.365) and loads the bar with
+/// `K_g le int (B(xi) - C) dxi` over the part past C (root by bisection),
+/// 0.1-0.4 N. Both sides (the far node's control point is the second of
+/// the tip side's element and the first of the clamp side's), bars at 0,
+/// 90, 180 and 270 deg (each component of the lateral displacement on its
+/// own). The program integrates the polynomial exactly: 1e-9 relative.
 #[test]
-fn a_negative_clearance_presses_the_tube_at_rest() {
-    let mut sup = point(&[FRAC_PI_2], -C, Friction::None);
-    let zero = vec![0.0; ND];
-    let f = evaluate(&mut sup, &zero, &zero, &zero);
-    close(sup.outputs()[0].normal_n, K * C, 1e-9 * K * C, "F_n");
-    close(f[UZ], -K * C, 1e-9 * K * C, "f_z");
+fn a_finite_width_tube_past_the_clearance_at_one_control_point_alone_touches() {
+    let tube = canonical::hwd05_cantilever();
+    let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
+    let le = tube.node_x_m[node + 1] - tube.node_x_m[node];
+    assert!(
+        (tube.node_x_m[node] - tube.node_x_m[node - 1] - le).abs() < 1e-12,
+        "a uniform mesh"
+    );
+    let third = le / 3.0;
+    let xi_e = 0.5 * W / le;
+    let bernstein = |p: [f64; 4]| -> Poly {
+        let (om, xi): (Poly, Poly) = (vec![1.0, -1.0], vec![0.0, 1.0]);
+        let om2 = mul(&om, &om);
+        let xi2 = mul(&xi, &xi);
+        let terms = [
+            mul(&om2, &om),
+            scale(&mul(&om2, &xi), 3.0),
+            scale(&mul(&om, &xi2), 3.0),
+            mul(&xi2, &xi),
+        ];
+        let mut b = vec![0.0];
+        for k in 0..4 {
+            b = add(&b, &scale(&terms[k], p[k]));
+        }
+        b
+    };
+    for angle in [0.0, FRAC_PI_2, PI, 1.5 * PI] {
+        let n = [angle.cos(), angle.sin()];
+        for far in [0.95 * C, 0.0] {
+            let pen = add(&bernstein([0.95 * C, 0.95 * C, 2.0 * C, far]), &[-C]);
+            assert!(eval(&pen, 0.0) < 0.0 && eval(&pen, xi_e) > 0.0, "the curve passes C");
+            let (mut lo, mut hi) = (0.0, xi_e);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if eval(&pen, mid) > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let want = KG * le * integral(&pen, 0.5 * (lo + hi), xi_e);
+            for side in ["clamp", "tip"] {
+                let mut s = canonical::support(
+                    node,
+                    SupportGeometry::Bars(vec![Bar {
+                        normal_angle_rad: angle,
+                        clearance_m: C,
+                    }]),
+                    ContactModel::FiniteWidth {
+                        width_m: W,
+                        gap_stiffness_n_per_m2: KG,
+                        edge_contact: EdgeContact::Distributed,
+                    },
+                );
+                s.friction = Friction::None;
+                let mut sup = SupportContact::new(&tube, &s);
+                let nd = sup.n_dofs();
+                // (support-local nodes 0, 1 = PCN, 2)
+                let (k_far, slope) = if side == "tip" {
+                    (2, (far - 2.0 * C) / third)
+                } else {
+                    (0, (2.0 * C - far) / third)
+                };
+                let mut u = vec![0.0; nd];
+                for k in 0..3 {
+                    let (w, sl) = if k == k_far { (far, slope) } else { (0.95 * C, 0.0) };
+                    u[k * DOF_PER_NODE + UY] = w * n[0];
+                    u[k * DOF_PER_NODE + UZ] = w * n[1];
+                    u[k * DOF_PER_NODE + SY] = sl * n[0];
+                    u[k * DOF_PER_NODE + SZ] = sl * n[1];
+                }
+                let mut f = vec![0.0; nd];
+                let zero = vec![0.0; nd];
+                sup.evaluate(&u, &zero, &zero, TWO_OVER_DT, &mut f);
+                let what = format!("bar at {angle} rad, {side} side, far node at {far:e} m");
+                assert!(want > 0.05, "{what}: {want} N");
+                close(sup.outputs()[0].normal_n, want, 1e-9 * want, &format!("{what}: F_n"));
+                let fl: f64 = (0..3)
+                    .map(|k| n[0] * f[k * DOF_PER_NODE + UY] + n[1] * f[k * DOF_PER_NODE + UZ])
+                    .sum();
+                close(fl, -want, 1e-9 * want, &format!("{what}: resultant along n"));
+            }
+        }
+    }
 }

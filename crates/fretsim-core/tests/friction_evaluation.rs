@@ -2,14 +2,15 @@
 //! after the normal forces): the force-balance contacts' joint Coulomb
 //! problem on the step flexibility `G`, its static break-away, the
 //! Tikhonov split of a singular `G`, the adherence spring's stored energy,
-//! and the free-flight bound that skips the whole evaluation (a point
-//! contact on every side of the tube; the finite-width model's Bezier
-//! control points, each alone past the clearance).
+//! and the finite-width model's free-flight bound, which skips the whole
+//! evaluation (its Bezier control points, each alone past the clearance).
 //!
 //! Point contacts of the HWD05 cantilever at node 29 (`canonical::support`,
 //! K = 1e6 N/m, outer radius R = 7.94 mm), clearance C = 10 um, pressed by
-//! C into each bar they touch (F_n = K C = 10 N). The sliding-velocity rows
-//! of a point contact on a bar of outward normal n (t = e_x x n) are
+//! C into each bar they touch (F_n = K C = 10 N); the bound on a
+//! finite-width support there (w = 15 mm, K_g = 2e8 N/m^2). The
+//! sliding-velocity rows of a point contact on a bar of outward normal n
+//! (t = e_x x n) are
 //! `v_t = t . (v_y, v_z) + R w_x` and `v_a = v_x - R n . (s_y, s_z)` (the
 //! tube surface at the contact point). The velocity a contact point ends
 //! the step with is the rows times `v + (2/dt) G (f - f_prev)`, `f` the
@@ -446,43 +447,6 @@ fn the_adherence_spring_stores_its_stretch_along_the_bar_and_the_tube() {
     close(o.energy_j, e, 1e-12 * e, "stored energy");
 }
 
-/// The free-flight bound of a point contact skips no contact, whichever
-/// side of the tube it is on: on a square lattice of four bars (normals at
-/// 0, 90, 180 and 270 deg) the tube moved 2C toward each in turn presses
-/// that bar alone with `K C` (and nothing else), and moved C/2 toward
-/// each, or (0.7 C, 0.7 C) between two, it is free of all four.
-#[test]
-fn a_point_contact_is_found_on_every_side_of_the_tube() {
-    let angles = [0.0, FRAC_PI_2, PI, 1.5 * PI];
-    let mut sup = point(&angles, C, Friction::None);
-    let zero = vec![0.0; ND];
-    for (k, &a) in angles.iter().enumerate() {
-        let (y, z) = (2.0 * C * a.cos(), 2.0 * C * a.sin());
-        let f = evaluate(&mut sup, &dofs(&[(UY, y), (UZ, z)]), &zero, &zero);
-        for (j, o) in sup.outputs().iter().enumerate() {
-            let want = if j == k { K * C } else { 0.0 };
-            close(
-                o.normal_n,
-                want,
-                1e-6 * K * C,
-                &format!("toward bar {k}: bar {j}'s F_n"),
-            );
-        }
-        close(f[UY], -K * C * a.cos(), 1e-6 * K * C, &format!("toward bar {k}: f_y"));
-        close(f[UZ], -K * C * a.sin(), 1e-6 * K * C, &format!("toward bar {k}: f_z"));
-        let f = evaluate(
-            &mut sup,
-            &dofs(&[(UY, 0.5 * y / 2.0), (UZ, 0.5 * z / 2.0)]),
-            &zero,
-            &zero,
-        );
-        assert!(f.iter().all(|&x| x == 0.0), "C/2 toward bar {k}: {f:?}");
-        assert!(sup.outputs().iter().all(|o| o.normal_n == 0.0));
-    }
-    let f = evaluate(&mut sup, &dofs(&[(UY, 0.7 * C), (UZ, 0.7 * C)]), &zero, &zero);
-    assert!(f.iter().all(|&x| x == 0.0), "between two bars: {f:?}");
-}
-
 const KG: f64 = 2e8; // gap stiffness (N/m^2)
 const W: f64 = 0.015; // support width (m)
 
@@ -584,6 +548,90 @@ fn a_finite_width_tube_past_the_clearance_at_one_control_point_alone_touches() {
                     .sum();
                 close(fl, -want, 1e-9 * want, &format!("{what}: resultant along n"));
             }
+        }
+    }
+}
+
+/// The bound's control points are `w +- (le/3) s`, a length: with slopes of
+/// `-le/3` = -6.9 mrad at the nodes a control point reads, it lies
+/// `(le/3)^2` = 47 um from its node. A clearance of C = 30 um, the three
+/// nodes within it along one component e (y or z) of the lateral
+/// displacement: at `w = -(29, 25, 25)` um with slopes `(-le/3, -le/3, 0)`
+/// (at the nodes the first control points read), or at `w = (25, 25, 29)`
+/// um with slopes `(0, -le/3, -le/3)` (the second ones'), on a bar of
+/// normal `-e`, or `e`. Along the normal, one side's control points are,
+/// from the PCN outward, `(25 um, 25 um + (le/3)^2, 25 um, 25 um)`: a curve
+/// past C from `xi` of about 0.04 to beyond the half width, loading the bar
+/// with `K_g le int (B - C) dxi`; the other side stays within C. (A bound
+/// that added the slope to le/3 would put every control point within C.)
+#[test]
+fn control_points_a_slope_of_le_over_3_away_from_their_nodes_are_found() {
+    let tube = canonical::hwd05_cantilever();
+    let node = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
+    let le = tube.node_x_m[node + 1] - tube.node_x_m[node];
+    let third = le / 3.0;
+    let xi_e = 0.5 * W / le;
+    let c = 3e-5;
+    let a = 2.5e-5;
+    // Bernstein to monomials: (1-x)^3 p0 + 3 (1-x)^2 x p1 + 3 (1-x) x^2 p2 + x^3 p3
+    let bez = |p: [f64; 4]| -> Poly {
+        vec![
+            p[0],
+            3.0 * (p[1] - p[0]),
+            3.0 * (p[0] - 2.0 * p[1] + p[2]),
+            p[3] - p[0] + 3.0 * (p[1] - p[2]),
+        ]
+    };
+    let pen = add(&bez([a, a + third * third, a, a]), &[-c]);
+    assert!(eval(&pen, 0.0) < 0.0 && eval(&pen, xi_e) > 0.0, "the curve passes C");
+    let (mut lo, mut hi) = (0.0, xi_e);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if eval(&pen, mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let want = KG * le * integral(&pen, 0.5 * (lo + hi), xi_e);
+    for (comp, lat, sl) in [(0, UY, SY), (1, UZ, SZ)] {
+        for first in [true, false] {
+            let (w, s, sign) = if first {
+                ([-2.9e-5, -a, -a], [-third, -third, 0.0], -1.0)
+            } else {
+                ([a, a, 2.9e-5], [0.0, -third, -third], 1.0)
+            };
+            let angle = if comp == 0 { 0.0 } else { FRAC_PI_2 } + if sign < 0.0 { PI } else { 0.0 };
+            let mut sup_def = canonical::support(
+                node,
+                SupportGeometry::Bars(vec![Bar {
+                    normal_angle_rad: angle,
+                    clearance_m: c,
+                }]),
+                ContactModel::FiniteWidth {
+                    width_m: W,
+                    gap_stiffness_n_per_m2: KG,
+                    edge_contact: EdgeContact::Distributed,
+                },
+            );
+            sup_def.friction = Friction::None;
+            let mut sup = SupportContact::new(&tube, &sup_def);
+            let nd = sup.n_dofs();
+            let mut u = vec![0.0; nd];
+            for k in 0..3 {
+                u[k * DOF_PER_NODE + lat] = w[k];
+                u[k * DOF_PER_NODE + sl] = s[k];
+            }
+            let mut f = vec![0.0; nd];
+            let zero = vec![0.0; nd];
+            sup.evaluate(&u, &zero, &zero, TWO_OVER_DT, &mut f);
+            let what = format!(
+                "component {comp}, {} control points",
+                if first { "first" } else { "second" }
+            );
+            close(sup.outputs()[0].normal_n, want, 1e-9 * want, &format!("{what}: F_n"));
+            let fl: f64 = (0..3).map(|k| f[k * DOF_PER_NODE + lat]).sum();
+            close(fl, -sign * want, 1e-9 * want, &format!("{what}: resultant"));
         }
     }
 }

@@ -553,17 +553,18 @@ fn a_finite_width_tube_past_the_clearance_at_one_control_point_alone_touches() {
 }
 
 /// The bound's control points are `w +- (le/3) s`, a length: with slopes of
-/// `-le/3` = -6.9 mrad at the nodes a control point reads, it lies
+/// `-+le/3` = -+6.9 mrad at the nodes a control point reads, it lies
 /// `(le/3)^2` = 47 um from its node. A clearance of C = 30 um, the three
 /// nodes within it along one component e (y or z) of the lateral
 /// displacement: at `w = -(29, 25, 25)` um with slopes `(-le/3, -le/3, 0)`
-/// (at the nodes the first control points read), or at `w = (25, 25, 29)`
-/// um with slopes `(0, -le/3, -le/3)` (the second ones'), on a bar of
-/// normal `-e`, or `e`. Along the normal, one side's control points are,
-/// from the PCN outward, `(25 um, 25 um + (le/3)^2, 25 um, 25 um)`: a curve
-/// past C from `xi` of about 0.04 to beyond the half width, loading the bar
-/// with `K_g le int (B - C) dxi`; the other side stays within C. (A bound
-/// that added the slope to le/3 would put every control point within C.)
+/// (at the nodes the first control points `w0 + le/3 s0` read), or at `w =
+/// -(25, 25, 29)` um with slopes `(0, le/3, le/3)` (the second ones', `w1 -
+/// le/3 s1`), on a bar of normal `-e`. Along the normal, one side's control
+/// points are, from the PCN outward, `(25 um, 25 um + (le/3)^2, 25 um, 25
+/// um)`: a curve past C from `xi` of about 0.04 to beyond the half width,
+/// loading the bar with `K_g le int (B - C) dxi`; the other side stays
+/// within C. (A bound that added the slope to `+-le/3` would put every
+/// control point within C.)
 #[test]
 fn control_points_a_slope_of_le_over_3_away_from_their_nodes_are_found() {
     let tube = canonical::hwd05_cantilever();
@@ -596,10 +597,12 @@ fn control_points_a_slope_of_le_over_3_away_from_their_nodes_are_found() {
     let want = KG * le * integral(&pen, 0.5 * (lo + hi), xi_e);
     for (comp, lat, sl) in [(0, UY, SY), (1, UZ, SZ)] {
         for first in [true, false] {
+            // (the mutated bound would read `w + le/3 + s` for the first
+            // control points, `w - le/3 + s` for the second)
             let (w, s, sign) = if first {
                 ([-2.9e-5, -a, -a], [-third, -third, 0.0], -1.0)
             } else {
-                ([a, a, 2.9e-5], [0.0, -third, -third], 1.0)
+                ([-a, -a, -2.9e-5], [0.0, third, third], -1.0)
             };
             let angle = if comp == 0 { 0.0 } else { FRAC_PI_2 } + if sign < 0.0 { PI } else { 0.0 };
             let mut sup_def = canonical::support(

@@ -27,9 +27,10 @@
 
 mod common;
 
-use common::poly::{add, eval, integral, mul, scale, Poly};
+use common::one_bar_width_support;
+use common::poly::{add, cubic_bezier, eval, integral, Poly};
 use fretsim_core::canonical;
-use fretsim_core::case::{Bar, ContactModel, EdgeContact, Friction, SupportGeometry};
+use fretsim_core::case::{Bar, ContactModel, Friction, SupportGeometry};
 use fretsim_core::contact::SupportContact;
 use fretsim_core::tube::{Dof, DOF_PER_NODE};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -450,6 +451,23 @@ fn the_adherence_spring_stores_its_stretch_along_the_bar_and_the_tube() {
 const KG: f64 = 2e8; // gap stiffness (N/m^2)
 const W: f64 = 0.015; // support width (m)
 
+/// `int (pen) dxi` over the part of `[0, xi_e]` where the penetration
+/// `pen` (m, a polynomial in xi that starts negative and ends positive)
+/// is past the clearance, its root found by bisection.
+fn past_the_clearance(pen: &Poly, xi_e: f64) -> f64 {
+    assert!(eval(pen, 0.0) < 0.0 && eval(pen, xi_e) > 0.0, "the curve passes C");
+    let (mut lo, mut hi) = (0.0, xi_e);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if eval(pen, mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    integral(pen, 0.5 * (lo + hi), xi_e)
+}
+
 /// The free-flight bound of the finite-width model skips a support only
 /// when every Bezier control point of each side's lateral displacement,
 /// `w0`, `w0 + le/3 s0`, `w1 - le/3 s1`, `w1`, is within the clearance; a
@@ -476,52 +494,13 @@ fn a_finite_width_tube_past_the_clearance_at_one_control_point_alone_touches() {
     );
     let third = le / 3.0;
     let xi_e = 0.5 * W / le;
-    let bernstein = |p: [f64; 4]| -> Poly {
-        let (om, xi): (Poly, Poly) = (vec![1.0, -1.0], vec![0.0, 1.0]);
-        let om2 = mul(&om, &om);
-        let xi2 = mul(&xi, &xi);
-        let terms = [
-            mul(&om2, &om),
-            scale(&mul(&om2, &xi), 3.0),
-            scale(&mul(&om, &xi2), 3.0),
-            mul(&xi2, &xi),
-        ];
-        let mut b = vec![0.0];
-        for k in 0..4 {
-            b = add(&b, &scale(&terms[k], p[k]));
-        }
-        b
-    };
     for angle in [0.0, FRAC_PI_2, PI, 1.5 * PI] {
         let n = [angle.cos(), angle.sin()];
         for far in [0.95 * C, 0.0] {
-            let pen = add(&bernstein([0.95 * C, 0.95 * C, 2.0 * C, far]), &[-C]);
-            assert!(eval(&pen, 0.0) < 0.0 && eval(&pen, xi_e) > 0.0, "the curve passes C");
-            let (mut lo, mut hi) = (0.0, xi_e);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if eval(&pen, mid) > 0.0 {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            let want = KG * le * integral(&pen, 0.5 * (lo + hi), xi_e);
+            let pen = add(&cubic_bezier([0.95 * C, 0.95 * C, 2.0 * C, far]), &[-C]);
+            let want = KG * le * past_the_clearance(&pen, xi_e);
             for side in ["clamp", "tip"] {
-                let mut s = canonical::support(
-                    node,
-                    SupportGeometry::Bars(vec![Bar {
-                        normal_angle_rad: angle,
-                        clearance_m: C,
-                    }]),
-                    ContactModel::FiniteWidth {
-                        width_m: W,
-                        gap_stiffness_n_per_m2: KG,
-                        edge_contact: EdgeContact::Distributed,
-                    },
-                );
-                s.friction = Friction::None;
-                let mut sup = SupportContact::new(&tube, &s);
+                let mut sup = one_bar_width_support(&tube, node, angle, C, W, KG);
                 let nd = sup.n_dofs();
                 // (support-local nodes 0, 1 = PCN, 2)
                 let (k_far, slope) = if side == "tip" {
@@ -574,27 +553,8 @@ fn control_points_a_slope_of_le_over_3_away_from_their_nodes_are_found() {
     let xi_e = 0.5 * W / le;
     let c = 3e-5;
     let a = 2.5e-5;
-    // Bernstein to monomials: (1-x)^3 p0 + 3 (1-x)^2 x p1 + 3 (1-x) x^2 p2 + x^3 p3
-    let bez = |p: [f64; 4]| -> Poly {
-        vec![
-            p[0],
-            3.0 * (p[1] - p[0]),
-            3.0 * (p[0] - 2.0 * p[1] + p[2]),
-            p[3] - p[0] + 3.0 * (p[1] - p[2]),
-        ]
-    };
-    let pen = add(&bez([a, a + third * third, a, a]), &[-c]);
-    assert!(eval(&pen, 0.0) < 0.0 && eval(&pen, xi_e) > 0.0, "the curve passes C");
-    let (mut lo, mut hi) = (0.0, xi_e);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if eval(&pen, mid) > 0.0 {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    let want = KG * le * integral(&pen, 0.5 * (lo + hi), xi_e);
+    let pen = add(&cubic_bezier([a, a + third * third, a, a]), &[-c]);
+    let want = KG * le * past_the_clearance(&pen, xi_e);
     for (comp, lat, sl) in [(0, UY, SY), (1, UZ, SZ)] {
         for first in [true, false] {
             // (the mutated bound would read `w + le/3 + s` for the first
@@ -605,20 +565,7 @@ fn control_points_a_slope_of_le_over_3_away_from_their_nodes_are_found() {
                 ([-a, -a, -2.9e-5], [0.0, third, third], -1.0)
             };
             let angle = if comp == 0 { 0.0 } else { FRAC_PI_2 } + if sign < 0.0 { PI } else { 0.0 };
-            let mut sup_def = canonical::support(
-                node,
-                SupportGeometry::Bars(vec![Bar {
-                    normal_angle_rad: angle,
-                    clearance_m: c,
-                }]),
-                ContactModel::FiniteWidth {
-                    width_m: W,
-                    gap_stiffness_n_per_m2: KG,
-                    edge_contact: EdgeContact::Distributed,
-                },
-            );
-            sup_def.friction = Friction::None;
-            let mut sup = SupportContact::new(&tube, &sup_def);
+            let mut sup = one_bar_width_support(&tube, node, angle, c, W, KG);
             let nd = sup.n_dofs();
             let mut u = vec![0.0; nd];
             for k in 0..3 {

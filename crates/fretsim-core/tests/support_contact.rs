@@ -5,8 +5,10 @@
 //! contact is measured in. Supports of the HWD05 cantilever
 //! (`canonical::support`, K = 1e6 N/m) at micrometre displacements.
 
+mod common;
+
 use fretsim_core::canonical;
-use fretsim_core::case::{Bar, ContactModel, EdgeContact, Friction, SupportGeometry};
+use fretsim_core::case::{Bar, ContactModel, Friction, SupportGeometry};
 use fretsim_core::contact::{ContactType, SlotOutput, SupportContact};
 use fretsim_core::tube::{Dof, DOF_PER_NODE};
 
@@ -144,20 +146,14 @@ fn straight(sup: &SupportContact, z0: f64, s: f64) -> Vec<f64> {
 /// contact of `K_g w C` = 30 N.
 #[test]
 fn width_support_reports_edge_contact_only_while_the_pcn_is_clear() {
-    let mut s = canonical::support(
+    let mut sup = common::one_bar_width_support(
+        &canonical::hwd05_cantilever(),
         canonical::HWD05_CANTILEVER_SUPPORT_NODE,
-        SupportGeometry::Bars(vec![Bar {
-            normal_angle_rad: std::f64::consts::FRAC_PI_2,
-            clearance_m: C,
-        }]),
-        ContactModel::FiniteWidth {
-            width_m: W,
-            gap_stiffness_n_per_m2: KG,
-            edge_contact: EdgeContact::Distributed,
-        },
+        std::f64::consts::FRAC_PI_2,
+        C,
+        W,
+        KG,
     );
-    s.friction = Friction::None;
-    let mut sup = SupportContact::new(&canonical::hwd05_cantilever(), &s);
     let slope = 4e-3;
     let u = straight(&sup, 0.5 * C, slope);
     forces(&mut sup, &u);

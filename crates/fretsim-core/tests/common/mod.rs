@@ -4,9 +4,38 @@
 
 pub mod poly;
 
-use fretsim_core::case::{Case, Spectrum};
+use fretsim_core::canonical;
+use fretsim_core::case::{Bar, Case, ContactModel, EdgeContact, Friction, Spectrum, SupportGeometry};
+use fretsim_core::contact::SupportContact;
 use fretsim_core::simulation::Prepared;
-use fretsim_core::tube::{dof_index, Dof};
+use fretsim_core::tube::{dof_index, Dof, Tube};
+
+/// A frictionless finite-width support (distributed edge contact) at
+/// `node` of `tube`: one flat bar of normal `angle_rad` and clearance
+/// `clearance_m`, width `width_m`, gap stiffness `kg` (N/m^2).
+pub fn one_bar_width_support(
+    tube: &Tube,
+    node: usize,
+    angle_rad: f64,
+    clearance_m: f64,
+    width_m: f64,
+    kg: f64,
+) -> SupportContact {
+    let mut s = canonical::support(
+        node,
+        SupportGeometry::Bars(vec![Bar {
+            normal_angle_rad: angle_rad,
+            clearance_m,
+        }]),
+        ContactModel::FiniteWidth {
+            width_m,
+            gap_stiffness_n_per_m2: kg,
+            edge_contact: EdgeContact::Distributed,
+        },
+    );
+    s.friction = Friction::None;
+    SupportContact::new(tube, &s)
+}
 
 /// r.m.s. lift displacement at `node` from the modal frequency response,
 /// by the rectangle rule in steps of `df_hz` up to the synthesis cut-off:

@@ -46,3 +46,14 @@ pub fn integral(p: &[f64], a: f64, b: f64) -> f64 {
     };
     anti(b) - anti(a)
 }
+
+/// The cubic Bezier curve of control points `p` on `[0, 1]`,
+/// `(1-x)^3 p0 + 3 (1-x)^2 x p1 + 3 (1-x) x^2 p2 + x^3 p3`, in monomials.
+pub fn cubic_bezier(p: [f64; 4]) -> Poly {
+    vec![
+        p[0],
+        3.0 * (p[1] - p[0]),
+        3.0 * (p[0] - 2.0 * p[1] + p[2]),
+        p[3] - p[0] + 3.0 * (p[1] - p[2]),
+    ]
+}

@@ -66,7 +66,7 @@ pub(super) struct PseudoForce<'a> {
     /// Contraction factor of the first iteration's estimate
     /// ([`Contractions::first_estimate`]; infinite: none).
     pub(super) first_contraction: f64,
-    /// A measuring step ([`Contractions::needs_measurement`]): accepted
+    /// A measuring step ([`Contractions::should_measure`]): accepted
     /// from its third iteration on (unless the force is reproduced to
     /// round-off).
     pub(super) measure: bool,
@@ -140,7 +140,8 @@ pub(super) fn fixed_point_converged(dn: f64, fnrm: f64, d_prev: f64, floor: f64,
 /// of two residuals scatters: 0.004-0.04 in the paper's pressed lattice),
 /// and only while the window is full and recent: after
 /// [`CONTRACTION_REFRESH`] steps without a measurement, the next contact
-/// step is a measuring one and takes a third iteration. The window holds
+/// step is a measuring one and takes a third iteration (if a recent first
+/// iterate came close enough to be accepted: [`Contractions::should_measure`]). The window holds
 /// the ratio of the third residual to the second (or later ones), not of
 /// the second to the first: the contact forces do not contract alike in
 /// every direction (a force-balance friction force follows its normal

@@ -58,6 +58,7 @@
 
 pub mod coulomb;
 pub mod edge;
+mod free_flight;
 mod programme;
 pub mod segment;
 
@@ -146,6 +147,10 @@ struct Side {
     /// Support edge on this element, in xi, and the outward direction.
     xi_edge: f64,
     outward: f64,
+    /// Bezier control points of the lateral displacement over the support
+    /// extent `[xi_lo, xi_hi]` from the nodal values `[w0, s0, w1, s1]`
+    /// ([`Side::extent_hull`]).
+    hull: [[f64; 4]; 4],
 }
 
 /// Runtime state of one support's contact.
@@ -162,7 +167,8 @@ pub struct SupportContact {
     geometry: SupportGeometry,
     /// Outward normal `(n_y, n_z)` and clearance of each bar.
     bar_frames: Vec<([f64; 2], f64)>,
-    /// Smallest clearance of the support's surfaces (m).
+    /// Smallest clearance of the support's surfaces (m): the radius of the
+    /// circle inscribed in its free region.
     min_clearance_m: f64,
     model: ContactModel,
     stiffness: f64,
@@ -259,26 +265,12 @@ impl SupportContact {
                 if a > 0 {
                     let le = xa - tube.node_x_m[a - 1];
                     let xi = (1.0 - half / le).max(0.0);
-                    sides.push(Side {
-                        node0: pcn - 1,
-                        le,
-                        xi_lo: xi,
-                        xi_hi: 1.0,
-                        xi_edge: xi,
-                        outward: -1.0,
-                    });
+                    sides.push(Side::new(pcn - 1, le, xi, 1.0, xi, -1.0));
                 }
                 if a + 1 < tube.n_nodes() {
                     let le = tube.node_x_m[a + 1] - xa;
                     let xi = (half / le).min(1.0);
-                    sides.push(Side {
-                        node0: pcn,
-                        le,
-                        xi_lo: 0.0,
-                        xi_hi: xi,
-                        xi_edge: xi,
-                        outward: 1.0,
-                    });
+                    sides.push(Side::new(pcn, le, 0.0, xi, xi, 1.0));
                 }
                 (nodes, pcn, sides)
             }
@@ -565,58 +557,6 @@ impl SupportContact {
         }
         if !self.candidates.is_empty() {
             self.solve_coulomb(v, f_prev, two_over_dt, f);
-        }
-    }
-
-    /// Clear this support's contact outputs and report whether the contact
-    /// DOFs `u` are surely in free flight ([`SupportContact::surely_free`]):
-    /// then the forces of [`SupportContact::evaluate`] are zero, and this
-    /// is all it does. The integrator's free-flight step calls it alone.
-    pub(crate) fn free_flight(&mut self, u: &[f64]) -> bool {
-        // a slot counts only with a positive normal force: clearing that (and
-        // the stored energy, summed over all slots) resets it
-        for o in &mut self.outputs {
-            o.normal_n = 0.0;
-            o.energy_j = 0.0;
-        }
-        self.candidates.clear();
-        self.surely_free(u)
-    }
-
-    /// No surface can touch the tube at the displacements `u`: the lateral
-    /// displacement of the tube's axis is within the smallest clearance all
-    /// over the support. At the PCN for the point model; for the finite
-    /// width, over each side's element, whose lateral displacement is a
-    /// cubic Bezier curve in the `(y, z)` plane lying in the convex hull of
-    /// its control points `w0`, `w0 + le/3 s0`, `w1 - le/3 s1`, `w1`
-    /// (`w` the nodes' lateral displacements, `s` their slopes), so that
-    /// `n . w(xi) <= max |P_k|` for any unit normal `n`: the bound of
-    /// [`SupportContact::width_normal`], for every surface at once. (A NaN
-    /// never passes, so that it reaches the checks.)
-    fn surely_free(&self, u: &[f64]) -> bool {
-        let c = self.min_clearance_m;
-        if c.is_nan() || c < 0.0 {
-            return false;
-        }
-        // (a relative margin far above the round-off of the normals' unit
-        // length, so that n . w <= c holds as computed too)
-        let r2 = c * c * (1.0 - 1e-12);
-        let within = |y: f64, z: f64| y * y + z * z <= r2;
-        let (uy, uz, sy, sz) = (Dof::Uy as usize, Dof::Uz as usize, Dof::Sy as usize, Dof::Sz as usize);
-        match self.model {
-            ContactModel::Point => {
-                let o = self.pcn_offset();
-                within(u[o + uy], u[o + uz])
-            }
-            ContactModel::FiniteWidth { .. } => self.sides.iter().all(|side| {
-                let a = &u[side.node0 * DOF_PER_NODE..];
-                let b = &a[DOF_PER_NODE..];
-                let third = side.le / 3.0;
-                within(a[uy], a[uz])
-                    && within(b[uy], b[uz])
-                    && within(a[uy] + third * a[sy], a[uz] + third * a[sz])
-                    && within(b[uy] - third * b[sy], b[uz] - third * b[sz])
-            }),
         }
     }
 

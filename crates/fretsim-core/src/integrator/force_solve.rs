@@ -586,7 +586,17 @@ pub(super) fn pseudo_force(
         let (dn, fnrm) = evaluate_at(&p, &mut t, f_old, f_new, supports);
         let d_prev = history[3];
         if iters == 1 {
-            first_residual = if fnrm > 0.0 { (dn / fnrm).sqrt() } else { 0.0 };
+            // (no force before the step nor at its prediction: a free
+            // flight the free-flight test could not prove, which tells
+            // nothing of how close a contact step's first iterate comes, as
+            // the free-flight step does not)
+            first_residual = if fnrm > 0.0 {
+                (dn / fnrm).sqrt()
+            } else if dn == 0.0 {
+                f64::NAN
+            } else {
+                0.0
+            };
         }
         if d_prev.is_finite() && d_prev > 0.0 {
             contraction = (dn / d_prev).sqrt();

@@ -72,6 +72,14 @@ pub struct ForceAccumulator {
 }
 
 impl ForceAccumulator {
+    /// A sample without contact: what [`ForceAccumulator::add`] does with
+    /// a zero force (it adds nothing to the sums).
+    #[inline]
+    fn add_free(&mut self) {
+        self.samples += 1;
+        self.in_contact = false;
+    }
+
     fn add(&mut self, fn_n: f64, work_w: f64, friction_w: f64, length_m: f64) {
         self.samples += 1;
         let on = fn_n > 0.0;
@@ -303,6 +311,22 @@ impl SupportAccumulator {
         if self.bars.len() < outputs.len() {
             self.bars.resize(outputs.len(), BarAccumulator::default());
         }
+        if outputs.iter().all(|o| !(o.normal_n > 0.0)) {
+            // no contact (most steps of an impacting tube): every force
+            // accumulator takes a zero sample, and open episodes end
+            for j in 0..outputs.len() {
+                let bar = &mut self.bars[j];
+                bar.total.add_free();
+                bar.by_type.iter_mut().for_each(ForceAccumulator::add_free);
+                if bar.episode_steps > 0 {
+                    self.end_episode(j);
+                }
+            }
+            self.by_type.iter_mut().for_each(ForceAccumulator::add_free);
+            self.total.add_free();
+            self.add_displacement(y, z);
+            return;
+        }
         for (j, o) in outputs.iter().enumerate() {
             let bar = &mut self.bars[j];
             let k = o.kind.index();
@@ -341,6 +365,12 @@ impl SupportAccumulator {
             self.by_type[k].add(f[k], w[k], pf[k], len[k]);
         }
         self.total.add(f.iter().sum(), w.iter().sum(), pf.iter().sum(), 0.0);
+        self.add_displacement(y, z);
+    }
+
+    /// The displacement sums and the PSD's block average of one step.
+    #[inline]
+    fn add_displacement(&mut self, y: f64, z: f64) {
         self.displacement.add(y, z);
         self.acc_y += y;
         self.acc_z += z;

@@ -61,14 +61,19 @@ impl SupportContact {
     /// then the forces of [`SupportContact::evaluate`] are zero, and this
     /// is all it does. The integrator's free-flight step calls it alone.
     pub(crate) fn free_flight(&mut self, u: &[f64]) -> bool {
-        // a slot counts only with a positive normal force: clearing that (and
-        // the stored energy, summed over all slots) resets it
+        self.clear_outputs();
+        self.surely_free(u)
+    }
+
+    /// Reset the contact outputs before an evaluation: a slot counts only
+    /// with a positive normal force, and clearing that (and the stored
+    /// energy, summed over all slots) resets it.
+    pub(super) fn clear_outputs(&mut self) {
         for o in &mut self.outputs {
             o.normal_n = 0.0;
             o.energy_j = 0.0;
         }
         self.candidates.clear();
-        self.surely_free(u)
     }
 
     /// No surface can touch the tube at the displacements `u`.

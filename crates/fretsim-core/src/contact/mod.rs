@@ -448,15 +448,15 @@ impl SupportContact {
 
     /// The normal forces alone of [`SupportContact::evaluate`] at `u`, `v`
     /// into `f` (no friction; the friction memory is neither read nor
-    /// changed). Returns false when the support is surely free (then `f`
-    /// is zero). The static equilibrium of the supported tube
-    /// ([`crate::statics`]) is found with it.
+    /// changed). Returns whether some surface carries a normal force (else
+    /// `f` is zero). The static equilibrium of the supported tube
+    /// ([`crate::statics`]) is found with it. (No free-flight test first:
+    /// the integrator's free-flight step has made it before a step's
+    /// force solve, and each surface's own bound below is as cheap.)
     pub fn evaluate_normal(&mut self, u: &[f64], v: &[f64], f: &mut [f64]) -> bool {
         let nd = self.n_dofs();
         f[..nd].iter_mut().for_each(|x| *x = 0.0);
-        if self.free_flight(u) {
-            return false;
-        }
+        self.clear_outputs();
         let n_surf = n_surfaces(&self.geometry);
         // HWD05 edge condition (i) is a support-level one: edge contact is
         // possible only while the PCN is within the clearance of every
@@ -504,7 +504,7 @@ impl SupportContact {
                 }
             }
         }
-        true
+        self.outputs.iter().any(|o| o.normal_n > 0.0)
     }
 
     /// The friction forces of [`SupportContact::evaluate`] added to the

@@ -223,6 +223,10 @@ pub struct SupportContact {
     adherent: Vec<bool>,
     /// Per slot: the kind of contact at the last committed step.
     committed_kind: Vec<ContactType>,
+    /// The last commit found no contact on any slot, and nothing has
+    /// touched the memory, the outputs or the rows since: a commit of a
+    /// free step would write what they hold ([`SupportContact::commit_free`]).
+    settled: bool,
 }
 
 /// A force-balance contact in the step's Coulomb problem.
@@ -322,6 +326,7 @@ impl SupportContact {
             slid: vec![false; n_slots],
             adherent: vec![false; n_slots],
             committed_kind: vec![ContactType::default(); n_slots],
+            settled: false,
         }
     }
 
@@ -418,6 +423,7 @@ impl SupportContact {
 
     /// Put back a memory taken by [`SupportContact::memory`].
     pub fn set_memory(&mut self, m: &ContactMemory) {
+        self.settled = false;
         self.slots.copy_from_slice(&m.slots);
         self.outputs.copy_from_slice(&m.outputs);
         self.slid.copy_from_slice(&m.slid);
@@ -425,6 +431,7 @@ impl SupportContact {
 
     /// Reset the friction memory (start of a run).
     pub fn reset(&mut self) {
+        self.settled = false;
         for s in &mut self.slots {
             *s = FrictionSlot::default();
         }
@@ -457,6 +464,7 @@ impl SupportContact {
         let nd = self.n_dofs();
         f[..nd].iter_mut().for_each(|x| *x = 0.0);
         self.clear_outputs();
+        self.settled = false;
         let n_surf = n_surfaces(&self.geometry);
         // HWD05 edge condition (i) is a support-level one: edge contact is
         // possible only while the PCN is within the clearance of every
@@ -754,6 +762,17 @@ impl SupportContact {
                 self.committed_rows[k] = self.rows[k];
             }
             self.committed_kind[k] = out.kind;
+        }
+        self.settled = self.outputs.iter().all(|o| !(o.normal_n > 0.0));
+    }
+
+    /// [`SupportContact::commit`] at the end of a free-flight step (no
+    /// evaluation within it): nothing to write when the support was
+    /// already settled free (the slots at their defaults, the kinds and
+    /// rows committed), else the full commit.
+    pub(crate) fn commit_free(&mut self, u: &[f64]) {
+        if !self.settled {
+            self.commit(u);
         }
     }
 

@@ -539,7 +539,7 @@ pub(super) fn pseudo_force(
         }
         f_last.iter_mut().for_each(|x| *x = 0.0);
         for (k, s) in supports.iter_mut().enumerate() {
-            s.commit(&u_c[p.offsets[k]..p.offsets[k + 1]]);
+            s.commit_free(&u_c[p.offsets[k]..p.offsets[k + 1]]);
         }
         return Solve {
             iters: 1,

@@ -404,12 +404,36 @@ pub(super) fn zero_rows(bands: &[Band], out: &mut [f64]) {
 pub(super) fn band_rows<S: Lanes>(b: &Band, x: &[V], out: &mut [f64]) {
     let m = b.rows.len();
     let xs = &x[b.lo..b.hi];
-    for (r, &row) in b.rows.iter().enumerate() {
-        let mut acc = S::splat(0.0);
-        for (c, x) in xs.iter().enumerate() {
-            acc = S::add(acc, S::mul(S::load(&b.phi[c * m + r]), S::load(x)));
+    macro_rules! fixed {
+        ($m:literal) => {
+            band_rows_fixed::<S, $m>(b, xs, out)
+        };
+    }
+    with_rows!(m, fixed, {
+        for (r, &row) in b.rows.iter().enumerate() {
+            let mut acc = S::splat(0.0);
+            for (c, x) in xs.iter().enumerate() {
+                acc = S::add(acc, S::mul(S::load(&b.phi[c * m + r]), S::load(x)));
+            }
+            out[row] += S::hsum(acc);
         }
-        out[row] += S::hsum(acc);
+    })
+}
+
+/// [`band_rows`] for a band of `M` rows: one pass over the chunks with an
+/// accumulator per row (each row's sum in the same order as the general
+/// loop's, so the same numbers).
+#[inline(always)]
+fn band_rows_fixed<S: Lanes, const M: usize>(b: &Band, xs: &[V], out: &mut [f64]) {
+    let mut acc = [S::splat(0.0); M];
+    for (ph, x) in b.phi.chunks_exact(M.max(1)).zip(xs) {
+        let x = S::load(x);
+        for r in 0..M {
+            acc[r] = S::add(acc[r], S::mul(S::load(&ph[r]), x));
+        }
+    }
+    for (r, &row) in b.rows.iter().enumerate().take(M) {
+        out[row] += S::hsum(acc[r]);
     }
 }
 

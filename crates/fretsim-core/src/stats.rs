@@ -311,7 +311,7 @@ impl SupportAccumulator {
         if self.bars.len() < outputs.len() {
             self.bars.resize(outputs.len(), BarAccumulator::default());
         }
-        if outputs.iter().all(|o| !(o.normal_n > 0.0)) {
+        if !outputs.iter().any(|o| o.normal_n > 0.0) {
             // no contact (most steps of an impacting tube): every force
             // accumulator takes a zero sample, and open episodes end
             for j in 0..outputs.len() {

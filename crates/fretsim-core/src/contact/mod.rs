@@ -763,7 +763,7 @@ impl SupportContact {
             }
             self.committed_kind[k] = out.kind;
         }
-        self.settled = self.outputs.iter().all(|o| !(o.normal_n > 0.0));
+        self.settled = !self.outputs.iter().any(|o| o.normal_n > 0.0);
     }
 
     /// [`SupportContact::commit`] at the end of a free-flight step (no

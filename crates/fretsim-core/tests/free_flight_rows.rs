@@ -143,6 +143,7 @@ fn setups() -> Vec<(&'static str, SupportGeometry, Vec<([f64; 2], Vec<[f64; 2]>)
                 ([0.0, -C / s30], vec![n(210.0), n(330.0)]),
                 // its corners along y, C / cos 30 from the centre
                 ([C / c30, 0.0], vec![n(30.0), n(330.0)]),
+                ([-C / c30, 0.0], vec![n(150.0), n(210.0)]),
                 // the middle of a bar
                 ([C * c30, C * s30], vec![n(30.0)]),
             ],
@@ -150,10 +151,16 @@ fn setups() -> Vec<(&'static str, SupportGeometry, Vec<([f64; 2], Vec<[f64; 2]>)
         (
             "drilled hole",
             hole(),
-            vec![
-                ([C, 0.0], vec![[1.0, 0.0]]),
-                ([C * oblique[0], -C * oblique[1]], vec![[oblique[0], -oblique[1]]]),
-            ],
+            // along +y, and obliquely in three quadrants
+            [
+                [1.0, 0.0],
+                [oblique[0], -oblique[1]],
+                [-oblique[0], -oblique[1]],
+                [-oblique[0], oblique[1]],
+            ]
+            .iter()
+            .map(|&n| ([C * n[0], C * n[1]], vec![n]))
+            .collect(),
         ),
     ]
 }

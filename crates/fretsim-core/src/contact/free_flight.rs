@@ -343,4 +343,95 @@ mod tests {
             }
         }
     }
+
+    /// How far the tube reaches toward the support's surfaces at `u`, by
+    /// the geometry alone: the largest `n . w / c` over the bars (`|w| / c`
+    /// in the hole), `w` the lateral displacement at the PCN (point model)
+    /// or at 101 points of each side's support extent, the element's
+    /// Hermite cubic of the nodal values (finite width). Above 1, a point
+    /// of the tube within the support is past the clearance.
+    fn reach(sup: &SupportContact, u: &[f64]) -> f64 {
+        let (uy, uz, sy, sz) = (Dof::Uy as usize, Dof::Uz as usize, Dof::Sy as usize, Dof::Sz as usize);
+        let of = |w: [f64; 2]| match &sup.geometry {
+            SupportGeometry::DrilledHole { clearance_m } => (w[0] * w[0] + w[1] * w[1]).sqrt() / clearance_m,
+            SupportGeometry::Bars(_) => sup
+                .bar_frames
+                .iter()
+                .map(|&(n, c)| (n[0] * w[0] + n[1] * w[1]) / c)
+                .fold(f64::NEG_INFINITY, f64::max),
+        };
+        if let ContactModel::Point = sup.model {
+            let o = sup.pcn_offset();
+            return of([u[o + uy], u[o + uz]]);
+        }
+        let mut r = f64::NEG_INFINITY;
+        for side in &sup.sides {
+            let o = side.node0 * DOF_PER_NODE;
+            let e = o + DOF_PER_NODE;
+            for i in 0..=100 {
+                let xi = side.xi_lo + (side.xi_hi - side.xi_lo) * i as f64 / 100.0;
+                let h = crate::shape::hermite(xi, side.le);
+                let w = |d: usize, s: usize| h[0] * u[o + d] + h[1] * u[o + s] + h[2] * u[e + d] + h[3] * u[e + s];
+                r = r.max(of([w(uy, sy), w(uz, sz)]));
+            }
+        }
+        r
+    }
+
+    /// What the test proves free is free by the geometry: the evaluation
+    /// cannot tell (it starts with this test, and returns zero forces when
+    /// it passes), so the tube's own reach ([`reach`], sampled over the
+    /// support extent) is the reference. For the four set-ups of
+    /// `what_the_free_flight_test_proves_free_the_evaluation_finds_free`,
+    /// point and finite width, 4000 random states each: a state proven
+    /// free reaches at most 1 (every sampled point within the clearance),
+    /// and the same state scaled to reach `1 + d` (a sampled point past
+    /// the clearance by d = 2e-10, 0.2 of the margin, or 1e-7) is never
+    /// proven free.
+    #[test]
+    fn what_the_free_flight_test_proves_free_is_within_the_clearance_all_over_the_support() {
+        let le = 0.617 / 30.0;
+        let setups: [(&str, SupportGeometry); 4] = [
+            ("rhomboid lattice", bars(&RHOMBOID)),
+            ("flat-bar pair at 20 deg", bars(&[20.0, 200.0])),
+            ("one bar at 250 deg", bars(&[250.0])),
+            ("drilled hole", SupportGeometry::DrilledHole { clearance_m: C }),
+        ];
+        for (name, geometry) in setups {
+            for width in [true, false] {
+                let sup = support(geometry.clone(), width);
+                let mut rnd = super::super::test_uniform(23);
+                let mut proven = 0usize;
+                for _ in 0..4000 {
+                    let mut u = vec![0.0; sup.n_dofs()];
+                    for k in 0..sup.nodes.len() {
+                        let o = k * DOF_PER_NODE;
+                        u[o + Dof::Uy as usize] = 5.0 * C * rnd();
+                        u[o + Dof::Uz as usize] = 5.0 * C * rnd();
+                        u[o + Dof::Sy as usize] = 5.0 * C / le * rnd();
+                        u[o + Dof::Sz as usize] = 5.0 * C / le * rnd();
+                    }
+                    let r = reach(&sup, &u);
+                    if sup.surely_free(&u) {
+                        proven += 1;
+                        assert!(
+                            r <= 1.0,
+                            "{name}, width {width}: proven free reaching {r} of the clearance at {u:?}"
+                        );
+                    }
+                    // (scaled by a positive factor, toward the surface it reaches)
+                    for d in [2e-10, 1e-7].into_iter().filter(|_| r > 0.0) {
+                        let s = (1.0 + d) / r;
+                        let scaled: Vec<f64> = u.iter().map(|x| x * s).collect();
+                        assert!(
+                            !sup.surely_free(&scaled),
+                            "{name}, width {width}: proven free reaching 1 + {d:e} of the clearance at {scaled:?}"
+                        );
+                    }
+                }
+                // (the test is not empty: more than 100 proven free in each set-up)
+                assert!(proven > 100, "{name}, width {width}: {proven} states proven free");
+            }
+        }
+    }
 }

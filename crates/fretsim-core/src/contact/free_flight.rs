@@ -434,4 +434,84 @@ mod tests {
             }
         }
     }
+
+    /// `configuration_unchanged` (the force solve's guard of its estimate
+    /// from the recent steps) against its contract, step by step, on a
+    /// point contact on a bar of normal +y (K = 1e6 N/m, the tube 1 um past
+    /// C: F_n = 1 N) with zero step flexibility:
+    ///
+    /// spring-damper friction (mu_s = 0.5, mu_d = 0.3, K_a = 1e6 N/m):
+    /// free after a free commit: unchanged; pressed: a new contact,
+    /// changed; the same after its commit: in adherence as committed,
+    /// unchanged; pulled 1 um along the bar (the spring's 1 N beyond
+    /// `mu_s F_n` = 0.5 N): it breaks away, latched for the rest of the
+    /// step, changed (although the Coulomb solve, at rest and with zero
+    /// flexibility, finds it sticking as committed); clear of the bar:
+    /// changed (contact lost); after that commit, free again: unchanged
+    /// (whatever the outputs of the lost contact still hold).
+    ///
+    /// Force-balance friction (mu_s = 0.5, mu_d = 0.3, v0 = 1e-5 m/s), the
+    /// tube sliding at 5e-6 m/s along the bar: the committed contact slid
+    /// slower than v0, so the next step tests it with the static capacity,
+    /// which it reaches and breaks away (latched): changed, although it
+    /// was sliding before and slides now.
+    #[test]
+    fn the_configuration_is_unchanged_only_as_the_last_commit_left_it() {
+        let (dy, vt) = (1e-6, 5e-6);
+        let run = |friction: Friction, steps: &[(f64, f64, f64, bool, bool)]| {
+            let tube = canonical::hwd05_cantilever();
+            let mut s = canonical::support(
+                canonical::HWD05_CANTILEVER_SUPPORT_NODE,
+                bars(&[0.0]),
+                ContactModel::Point,
+            );
+            s.friction = friction.clone();
+            let mut sup = SupportContact::new(&tube, &s);
+            let nd = sup.n_dofs();
+            let o = sup.pcn_offset();
+            for (i, &(y, z, v, unchanged, commit)) in steps.iter().enumerate() {
+                let (mut u, mut vel) = (vec![0.0; nd], vec![0.0; nd]);
+                u[o + Dof::Uy as usize] = y;
+                u[o + Dof::Uz as usize] = z;
+                vel[o + Dof::Uz as usize] = v;
+                let mut f = vec![0.0; nd];
+                sup.evaluate(&u, &vel, &vec![0.0; nd], 2e4, &mut f);
+                assert_eq!(
+                    sup.configuration_unchanged(),
+                    unchanged,
+                    "{friction:?}, step {i} at ({y:e}, {z:e}) m: {:?}",
+                    sup.outputs()[0]
+                );
+                if commit {
+                    sup.commit(&u);
+                }
+            }
+        };
+        let p = C + dy;
+        // (y, z, v_z, unchanged, commit after)
+        run(
+            Friction::SpringDamper {
+                mu_static: 0.5,
+                mu_dynamic: 0.3,
+                stiffness_n_per_m: 1e6,
+                damping_n_s_per_m: 0.0,
+            },
+            &[
+                (0.0, 0.0, 0.0, true, true),
+                (p, 0.0, 0.0, false, true),
+                (p, 0.0, 0.0, true, true),
+                (p, 1e-6, 0.0, false, false),
+                (0.0, 0.0, 0.0, false, true),
+                (0.0, 0.0, 0.0, true, true),
+            ],
+        );
+        run(
+            Friction::ForceBalance {
+                mu_static: 0.5,
+                mu_dynamic: 0.3,
+                v0_m_per_s: 1e-5,
+            },
+            &[(p, 0.0, vt, false, true), (p, 0.0, vt, false, true)],
+        );
+    }
 }

@@ -115,10 +115,14 @@ fn stiffness(width: bool) -> f64 {
     }
 }
 
+/// A touching direction: the tube's displacement at touching (m) and the
+/// outward normals of the surfaces it touches there.
+type Touch = ([f64; 2], Vec<[f64; 2]>);
+
 /// The set-ups: a name, the support, and for each of its touching
 /// directions the tube's displacement at touching `u0` (m) and the
 /// outward normals `n_i` of the surfaces it then touches (`n_i . u0 = C`).
-fn setups() -> Vec<(&'static str, SupportGeometry, Vec<([f64; 2], Vec<[f64; 2]>)>)> {
+fn setups() -> Vec<(&'static str, SupportGeometry, Vec<Touch>)> {
     let n = |deg: f64| [deg.to_radians().cos(), deg.to_radians().sin()];
     let oblique = [A.cos(), A.sin()];
     let s30 = 30f64.to_radians().sin();

@@ -465,7 +465,7 @@ mod tests {
                 bars(&[0.0]),
                 ContactModel::Point,
             );
-            s.friction = friction.clone();
+            s.friction = friction;
             let mut sup = SupportContact::new(&tube, &s);
             let nd = sup.n_dofs();
             let o = sup.pcn_offset();

@@ -155,9 +155,10 @@ fn setups() -> Vec<(&'static str, SupportGeometry, Vec<Touch>)> {
         (
             "drilled hole",
             hole(),
-            // along +y, and obliquely in three quadrants
+            // along +y and -z, and obliquely in three quadrants
             [
                 [1.0, 0.0],
+                [0.0, -1.0],
                 [oblique[0], -oblique[1]],
                 [-oblique[0], -oblique[1]],
                 [-oblique[0], oblique[1]],

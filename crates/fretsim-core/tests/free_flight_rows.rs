@@ -91,18 +91,25 @@ fn straight(sup: &SupportContact, y: f64, z: f64) -> Vec<f64> {
 
 /// The normal forces at `u` (at rest): whether the evaluation ran (false:
 /// proven free), the resultant lateral force on the tube `(F_y, F_z)` (N,
-/// summed over the nodes: the Hermite displacement functions sum to 1) and
-/// every nodal force.
-fn evaluate(sup: &mut SupportContact, u: &[f64]) -> (bool, [f64; 2], Vec<f64>) {
+/// summed over the nodes: the Hermite displacement functions sum to 1),
+/// its moment about the PCN `(M_y, M_z)` (N m: `sum_k x_k F_k + M_k`, the
+/// nodal loads' work on a rigid rotation, whose Hermite interpolation is
+/// exact) and every nodal force.
+fn evaluate(sup: &mut SupportContact, u: &[f64]) -> (bool, [f64; 2], [f64; 2], Vec<f64>) {
     let nd = sup.n_dofs();
     let mut f = vec![f64::NAN; nd];
     let ran = sup.evaluate_normal(u, &vec![0.0; nd], &mut f);
-    let mut r = [0.0; 2];
-    for k in 0..sup.nodes.len() {
-        r[0] += f[k * DOF_PER_NODE + Dof::Uy as usize];
-        r[1] += f[k * DOF_PER_NODE + Dof::Uz as usize];
+    let tube = canonical::hwd05_cantilever();
+    let (mut r, mut m) = ([0.0; 2], [0.0; 2]);
+    for (k, &node) in sup.nodes.iter().enumerate() {
+        let x = tube.node_x_m[node] - sup.x_m;
+        let o = k * DOF_PER_NODE;
+        r[0] += f[o + Dof::Uy as usize];
+        r[1] += f[o + Dof::Uz as usize];
+        m[0] += x * f[o + Dof::Uy as usize] + f[o + Dof::Sy as usize];
+        m[1] += x * f[o + Dof::Uz as usize] + f[o + Dof::Sz as usize];
     }
-    (ran, r, f)
+    (ran, r, m, f)
 }
 
 /// The stiffness of the straight tube's penetration: `K` at the PCN, or
@@ -173,8 +180,9 @@ fn setups() -> Vec<(&'static str, SupportGeometry, Vec<Touch>)> {
 /// A straight tube a hair past the clearance, by 2e-10 of it (0.2 of the
 /// free-flight margin, 2 fm), touches: the point model and the finite
 /// width load it with `K d` and `K_g w d` (d = 2e-10 C) along the
-/// touched normals, in the hole, on the oblique bar, on the bar along z
-/// and in the corners of the rhomboid lattice (two bars, each `K_g w d`,
+/// touched normals, with no moment about the PCN (the load is uniform over
+/// the support), in the hole, on the oblique bar, on the bar along z and
+/// in the corners of the rhomboid lattice (two bars, each `K_g w d`,
 /// beyond the circle of the clearance). The free-flight test must not
 /// prove any of them free.
 #[test]
@@ -186,7 +194,7 @@ fn a_straight_tube_a_hair_past_the_clearance_is_loaded_by_every_surface_it_touch
             for (u0, normals) in touches {
                 let u = straight(&sup, u0[0] * (1.0 + d), u0[1] * (1.0 + d));
                 let what = format!("{name}, width {width}, tube at (1 + {d:e}) of touching");
-                let (ran, r, f) = evaluate(&mut sup, &u);
+                let (ran, r, m, f) = evaluate(&mut sup, &u);
                 assert!(ran, "{what}: proven free, forces {f:?}");
                 // each touched surface pushes with the stiffness times d C
                 // (its own n . u - C), along -n
@@ -200,6 +208,11 @@ fn a_straight_tube_a_hair_past_the_clearance_is_loaded_by_every_surface_it_touch
                         (r[c] - expected[c]).abs() <= 1e-4 * size,
                         "{what}: resultant {r:?} N, expected {expected:?} N"
                     );
+                }
+                // a uniform penetration over the support, symmetric about
+                // the PCN: no moment
+                for c in 0..2 {
+                    assert!(m[c].abs() <= 1e-4 * size * W, "{what}: moment {m:?} N m, forces {f:?}");
                 }
                 let loaded = sup.outputs().iter().filter(|o| o.normal_n > 0.0).count();
                 assert_eq!(loaded, normals.len(), "{what}: surfaces loaded");
@@ -233,7 +246,7 @@ fn a_straight_tube_a_hair_short_of_the_clearance_is_proven_free_beyond_the_margi
                 for (e, proven) in [(0.2 * MARGIN, !width && !hole), (10.0 * MARGIN, true)] {
                     let u = straight(&sup, u0[0] * (1.0 - e), u0[1] * (1.0 - e));
                     let what = format!("{name}, width {width}, tube at (1 - {e:e}) of touching");
-                    let (ran, _, f) = evaluate(&mut sup, &u);
+                    let (ran, _, _, f) = evaluate(&mut sup, &u);
                     assert_eq!(ran, !proven, "{what}: evaluation run");
                     assert!(f.iter().all(|&x| x == 0.0), "{what}: forces {f:?}");
                     assert!(

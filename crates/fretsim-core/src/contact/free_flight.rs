@@ -348,4 +348,175 @@ mod tests {
             }
         }
     }
+
+    /// How far the tube reaches toward the support's surfaces at `u`, by
+    /// the geometry alone: the largest `n . w / c` over the bars (`|w| / c`
+    /// in the hole), `w` the lateral displacement at the PCN (point model)
+    /// or at 101 points of each side's support extent, the element's
+    /// Hermite cubic of the nodal values (finite width). Above 1, a point
+    /// of the tube within the support is past the clearance.
+    fn reach(sup: &SupportContact, u: &[f64]) -> f64 {
+        let (uy, uz, sy, sz) = (Dof::Uy as usize, Dof::Uz as usize, Dof::Sy as usize, Dof::Sz as usize);
+        let of = |w: [f64; 2]| match &sup.geometry {
+            SupportGeometry::DrilledHole { clearance_m } => (w[0] * w[0] + w[1] * w[1]).sqrt() / clearance_m,
+            SupportGeometry::Bars(_) => sup
+                .bar_frames
+                .iter()
+                .map(|&(n, c)| (n[0] * w[0] + n[1] * w[1]) / c)
+                .fold(f64::NEG_INFINITY, f64::max),
+        };
+        if let ContactModel::Point = sup.model {
+            let o = sup.pcn_offset();
+            return of([u[o + uy], u[o + uz]]);
+        }
+        let mut r = f64::NEG_INFINITY;
+        for side in &sup.sides {
+            let o = side.node0 * DOF_PER_NODE;
+            let e = o + DOF_PER_NODE;
+            for i in 0..=100 {
+                let xi = side.xi_lo + (side.xi_hi - side.xi_lo) * i as f64 / 100.0;
+                let h = crate::shape::hermite(xi, side.le);
+                let w = |d: usize, s: usize| h[0] * u[o + d] + h[1] * u[o + s] + h[2] * u[e + d] + h[3] * u[e + s];
+                r = r.max(of([w(uy, sy), w(uz, sz)]));
+            }
+        }
+        r
+    }
+
+    /// What the test proves free is free by the geometry: the evaluation
+    /// cannot tell (it starts with this test, and returns zero forces when
+    /// it passes), so the tube's own reach ([`reach`], sampled over the
+    /// support extent) is the reference. For the four set-ups of
+    /// `what_the_free_flight_test_proves_free_the_evaluation_finds_free`,
+    /// point and finite width, 4000 random states each: a state proven
+    /// free reaches at most 1 (every sampled point within the clearance),
+    /// and the same state scaled to reach `1 + d` (a sampled point past
+    /// the clearance by d = 2e-10, 0.2 of the margin, or 1e-7) is never
+    /// proven free.
+    #[test]
+    fn what_the_free_flight_test_proves_free_is_within_the_clearance_all_over_the_support() {
+        let le = 0.617 / 30.0;
+        let setups: [(&str, SupportGeometry); 4] = [
+            ("rhomboid lattice", bars(&RHOMBOID)),
+            ("flat-bar pair at 20 deg", bars(&[20.0, 200.0])),
+            ("one bar at 250 deg", bars(&[250.0])),
+            ("drilled hole", SupportGeometry::DrilledHole { clearance_m: C }),
+        ];
+        for (name, geometry) in setups {
+            for width in [true, false] {
+                let sup = support(geometry.clone(), width);
+                let mut rnd = super::super::test_uniform(23);
+                let mut proven = 0usize;
+                for _ in 0..4000 {
+                    let mut u = vec![0.0; sup.n_dofs()];
+                    for k in 0..sup.nodes.len() {
+                        let o = k * DOF_PER_NODE;
+                        u[o + Dof::Uy as usize] = 5.0 * C * rnd();
+                        u[o + Dof::Uz as usize] = 5.0 * C * rnd();
+                        u[o + Dof::Sy as usize] = 5.0 * C / le * rnd();
+                        u[o + Dof::Sz as usize] = 5.0 * C / le * rnd();
+                    }
+                    let r = reach(&sup, &u);
+                    if sup.surely_free(&u) {
+                        proven += 1;
+                        assert!(
+                            r <= 1.0,
+                            "{name}, width {width}: proven free reaching {r} of the clearance at {u:?}"
+                        );
+                    }
+                    // (scaled by a positive factor, toward the surface it reaches)
+                    for d in [2e-10, 1e-7].into_iter().filter(|_| r > 0.0) {
+                        let s = (1.0 + d) / r;
+                        let scaled: Vec<f64> = u.iter().map(|x| x * s).collect();
+                        assert!(
+                            !sup.surely_free(&scaled),
+                            "{name}, width {width}: proven free reaching 1 + {d:e} of the clearance at {scaled:?}"
+                        );
+                    }
+                }
+                // (the test is not empty: more than 100 proven free in each set-up)
+                assert!(proven > 100, "{name}, width {width}: {proven} states proven free");
+            }
+        }
+    }
+
+    /// `configuration_unchanged` (the force solve's guard of its estimate
+    /// from the recent steps) against its contract, step by step, on a
+    /// point contact on a bar of normal +y (K = 1e6 N/m, the tube 1 um past
+    /// C: F_n = 1 N) with zero step flexibility:
+    ///
+    /// spring-damper friction (mu_s = 0.5, mu_d = 0.3, K_a = 1e6 N/m):
+    /// free after a free commit: unchanged; pressed: a new contact,
+    /// changed; the same after its commit: in adherence as committed,
+    /// unchanged; pulled 1 um along the bar (the spring's 1 N beyond
+    /// `mu_s F_n` = 0.5 N): it breaks away, latched for the rest of the
+    /// step, changed (although the Coulomb solve, at rest and with zero
+    /// flexibility, finds it sticking as committed); clear of the bar:
+    /// changed (contact lost); after that commit, free again: unchanged
+    /// (whatever the outputs of the lost contact still hold).
+    ///
+    /// Force-balance friction (mu_s = 0.5, mu_d = 0.3, v0 = 1e-5 m/s), the
+    /// tube sliding at 5e-6 m/s along the bar: the committed contact slid
+    /// slower than v0, so the next step tests it with the static capacity,
+    /// which it reaches and breaks away (latched): changed, although it
+    /// was sliding before and slides now.
+    #[test]
+    fn the_configuration_is_unchanged_only_as_the_last_commit_left_it() {
+        let (dy, vt) = (1e-6, 5e-6);
+        let run = |friction: Friction, steps: &[(f64, f64, f64, bool, bool)]| {
+            let tube = canonical::hwd05_cantilever();
+            let mut s = canonical::support(
+                canonical::HWD05_CANTILEVER_SUPPORT_NODE,
+                bars(&[0.0]),
+                ContactModel::Point,
+            );
+            s.friction = friction;
+            let mut sup = SupportContact::new(&tube, &s);
+            let nd = sup.n_dofs();
+            let o = sup.pcn_offset();
+            for (i, &(y, z, v, unchanged, commit)) in steps.iter().enumerate() {
+                let (mut u, mut vel) = (vec![0.0; nd], vec![0.0; nd]);
+                u[o + Dof::Uy as usize] = y;
+                u[o + Dof::Uz as usize] = z;
+                vel[o + Dof::Uz as usize] = v;
+                let mut f = vec![0.0; nd];
+                sup.evaluate(&u, &vel, &vec![0.0; nd], 2e4, &mut f);
+                assert_eq!(
+                    sup.configuration_unchanged(),
+                    unchanged,
+                    "{friction:?}, step {i} at ({y:e}, {z:e}) m: {:?}",
+                    sup.outputs()[0]
+                );
+                if commit {
+                    sup.commit(&u);
+                }
+            }
+        };
+        let p = C + dy;
+        // (y, z, v_z, unchanged, commit after)
+        run(
+            Friction::SpringDamper {
+                mu_static: 0.5,
+                mu_dynamic: 0.3,
+                stiffness_n_per_m: 1e6,
+                damping_n_s_per_m: 0.0,
+            },
+            &[
+                (0.0, 0.0, 0.0, true, true),
+                (p, 0.0, 0.0, false, true),
+                (p, 0.0, 0.0, true, true),
+                (p, 1e-6, 0.0, false, false),
+                (0.0, 0.0, 0.0, false, true),
+                (0.0, 0.0, 0.0, true, true),
+            ],
+        );
+        run(
+            Friction::ForceBalance {
+                mu_static: 0.5,
+                mu_dynamic: 0.3,
+                v0_m_per_s: 1e-5,
+            },
+            &[(p, 0.0, vt, false, true), (p, 0.0, vt, false, true)],
+        );
+    }
 }

@@ -1,5 +1,5 @@
-//! The free-flight test of a support (`SupportContact::evaluate_normal`
-//! returns false when it proves the support free, and then loads
+//! The free-flight test of a support (`SupportContact::free_flight`, true
+//! when it proves the support free; the evaluation must then load
 //! nothing) at the surface of each support: a straight tube (every
 //! support node at the same lateral displacement, no slope) a hair past
 //! the clearance must be loaded with the closed-form force, one a hair
@@ -89,8 +89,8 @@ fn straight(sup: &SupportContact, y: f64, z: f64) -> Vec<f64> {
     u
 }
 
-/// The normal forces at `u` (at rest): whether the evaluation ran (false:
-/// proven free), the resultant lateral force on the tube `(F_y, F_z)` (N,
+/// The normal forces at `u` (at rest): whether the free-flight test left
+/// the support to the evaluation (false: proven free), the resultant lateral force on the tube `(F_y, F_z)` (N,
 /// summed over the nodes: the Hermite displacement functions sum to 1),
 /// its moment about the PCN `(M_y, M_z)` (N m: `sum_k x_k F_k + M_k`, the
 /// nodal loads' work on a rigid rotation, whose Hermite interpolation is
@@ -98,7 +98,8 @@ fn straight(sup: &SupportContact, y: f64, z: f64) -> Vec<f64> {
 fn evaluate(sup: &mut SupportContact, u: &[f64]) -> (bool, [f64; 2], [f64; 2], Vec<f64>) {
     let nd = sup.n_dofs();
     let mut f = vec![f64::NAN; nd];
-    let ran = sup.evaluate_normal(u, &vec![0.0; nd], &mut f);
+    let ran = !sup.free_flight(u);
+    sup.evaluate_normal(u, &vec![0.0; nd], &mut f);
     let tube = canonical::hwd05_cantilever();
     let (mut r, mut m) = ([0.0; 2], [0.0; 2]);
     for (k, &node) in sup.nodes.iter().enumerate() {

@@ -59,8 +59,9 @@ impl SupportContact {
     /// Clear this support's contact outputs and report whether the contact
     /// DOFs `u` are surely in free flight ([`SupportContact::surely_free`]):
     /// then the forces of [`SupportContact::evaluate`] are zero, and this
-    /// is all it does. The integrator's free-flight step calls it alone.
-    pub(crate) fn free_flight(&mut self, u: &[f64]) -> bool {
+    /// is all it does. The integrator's free-flight step calls it alone
+    /// (the evaluation itself makes no such test).
+    pub fn free_flight(&mut self, u: &[f64]) -> bool {
         self.clear_outputs();
         self.surely_free(u)
     }
@@ -383,9 +384,10 @@ mod tests {
         r
     }
 
-    /// What the test proves free is free by the geometry: the evaluation
-    /// cannot tell (it starts with this test, and returns zero forces when
-    /// it passes), so the tube's own reach ([`reach`], sampled over the
+    /// What the test proves free is free by the geometry (besides the
+    /// evaluation's forces, checked by
+    /// `what_the_free_flight_test_proves_free_the_evaluation_finds_free`):
+    /// the tube's own reach ([`reach`], sampled over the
     /// support extent) is the reference. For the four set-ups of
     /// `what_the_free_flight_test_proves_free_the_evaluation_finds_free`,
     /// point and finite width, 4000 random states each: a state proven

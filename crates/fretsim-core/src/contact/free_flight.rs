@@ -57,8 +57,12 @@ impl Side {
 
 impl SupportContact {
     /// Clear this support's contact outputs and report whether the contact
-    /// DOFs `u` are surely in free flight ([`SupportContact::surely_free`]):
-    /// then the forces of [`SupportContact::evaluate`] are zero, and this
+    /// DOFs `u` are surely in free flight: for the finite width, every
+    /// Bezier control point of each side's lateral displacement over the
+    /// support extent within the circle of the smallest clearance or, for
+    /// bars, on the free side of every bar, with a relative margin of 1e-9
+    /// (for the point model, the PCN's displacement; docs/theory.md §5.2).
+    /// Then the forces of [`SupportContact::evaluate`] are zero, and this
     /// is all it does. The integrator's free-flight step calls it alone
     /// (the evaluation itself makes no such test).
     pub fn free_flight(&mut self, u: &[f64]) -> bool {

@@ -525,4 +525,68 @@ mod tests {
             &[(p, 0.0, vt, false, true), (p, 0.0, vt, false, true)],
         );
     }
+
+    /// The free-flight step's commit writes what a full commit would: a
+    /// point contact on a bar at 90 deg (velocity-limited friction, whose
+    /// memory holds the contact flag and the last sliding velocity) pressed
+    /// 0.5 C and sliding at 1 mm/s, committed, then free: `commit_free`
+    /// must reset the memory as `commit` does (the contact just lost), and
+    /// then, settled, change nothing; the same after the memory of the
+    /// contact is put back by `set_memory` or after `reset`. (In a run a
+    /// free step always follows a committed step without force, so
+    /// skipping its commit is seen only here.)
+    #[test]
+    fn the_free_steps_commit_writes_what_a_full_commit_would() {
+        let tube = canonical::hwd05_cantilever();
+        let mut s = canonical::support(
+            canonical::HWD05_CANTILEVER_SUPPORT_NODE,
+            bars(&[90.0]),
+            ContactModel::Point,
+        );
+        s.friction = Friction::VelocityLimited {
+            mu: 0.1,
+            v0_m_per_s: 1e-3,
+        };
+        let (mut fast, mut full) = (SupportContact::new(&tube, &s), SupportContact::new(&tube, &s));
+        let nd = fast.n_dofs();
+        let pressed = straight(&fast, 0.0, 1.5 * C);
+        let mut v = vec![0.0; nd];
+        v[Dof::Ux as usize] = 1e-3;
+        let free = straight(&fast, 0.0, 0.0);
+        let zero = vec![0.0; nd];
+        let mut f = vec![0.0; nd];
+        let memory = |s: &SupportContact| format!("{:?}", s.memory());
+        for sup in [&mut fast, &mut full] {
+            sup.evaluate(&pressed, &v, &zero, 1e5, &mut f);
+            assert!(sup.outputs()[0].normal_n > 0.0, "pressed");
+            sup.end_of_step(&pressed, &v);
+            sup.commit(&pressed);
+        }
+        let in_contact = memory(&fast);
+        for round in ["after the contact", "settled", "after set_memory", "after reset"] {
+            match round {
+                "after set_memory" => {
+                    for sup in [&mut fast, &mut full] {
+                        sup.evaluate(&pressed, &v, &zero, 1e5, &mut f);
+                        sup.end_of_step(&pressed, &v);
+                        sup.commit(&pressed);
+                    }
+                    let held = fast.memory();
+                    fast.set_memory(&held);
+                    full.set_memory(&held);
+                    assert_eq!(memory(&fast), in_contact, "the contact's memory put back");
+                }
+                "after reset" => {
+                    fast.reset();
+                    full.reset();
+                }
+                _ => {}
+            }
+            assert!(fast.free_flight(&free) && full.free_flight(&free), "{round}: free");
+            fast.commit_free(&free);
+            full.commit(&free);
+            assert_eq!(memory(&fast), memory(&full), "{round}");
+            assert_ne!(memory(&fast), in_contact, "{round}: the contact's memory left");
+        }
+    }
 }

@@ -587,9 +587,9 @@ pub(super) fn pseudo_force(
         let d_prev = history[3];
         if iters == 1 {
             // (no force before the step nor at its prediction: a free
-            // flight the free-flight test could not prove, which tells
-            // nothing of how close a contact step's first iterate comes, as
-            // the free-flight step does not)
+            // flight the free-flight test could not prove; like a
+            // free-flight step, it tells nothing of how close a contact
+            // step's first iterate comes, and records nothing)
             first_residual = if fnrm > 0.0 {
                 (dn / fnrm).sqrt()
             } else if dn == 0.0 {

@@ -100,11 +100,11 @@ pub fn cantilever_deflection(q: f64, x: f64, l: f64, ei: f64) -> f64 {
     q * x * x * (6.0 * l * l - 4.0 * l * x + x * x) / (24.0 * ei)
 }
 
-/// HWD05's rhomboid lattice of four bars, normals at 30, 150, 210 and 330
-/// deg from +y toward +z, each with the given clearance.
-pub fn rhomboid_lattice(clearance_m: f64) -> SupportGeometry {
+/// Bars with outward normals at `angles_deg` (deg from +y toward +z), each
+/// with the given clearance.
+pub fn bars_at_deg(angles_deg: &[f64], clearance_m: f64) -> SupportGeometry {
     SupportGeometry::Bars(
-        [30.0f64, 150.0, 210.0, 330.0]
+        angles_deg
             .iter()
             .map(|a| Bar {
                 normal_angle_rad: a.to_radians(),
@@ -112,6 +112,12 @@ pub fn rhomboid_lattice(clearance_m: f64) -> SupportGeometry {
             })
             .collect(),
     )
+}
+
+/// HWD05's rhomboid lattice of four bars, normals at 30, 150, 210 and 330
+/// deg from +y toward +z, each with the given clearance.
+pub fn rhomboid_lattice(clearance_m: f64) -> SupportGeometry {
+    bars_at_deg(&[30.0, 150.0, 210.0, 330.0], clearance_m)
 }
 
 /// A flat-bar pair (normals +y and -y) with the given clearance.

@@ -27,15 +27,7 @@ fn radius() -> f64 {
 }
 
 fn bars(angles_deg: &[f64]) -> SupportGeometry {
-    SupportGeometry::Bars(
-        angles_deg
-            .iter()
-            .map(|a| Bar {
-                normal_angle_rad: a.to_radians(),
-                clearance_m: C,
-            })
-            .collect(),
-    )
+    canonical::bars_at_deg(angles_deg, C)
 }
 
 fn contact(geometry: SupportGeometry, model: ContactModel, friction: Friction) -> SupportContact {

@@ -39,8 +39,6 @@ const W: f64 = 0.015; // support width (m)
 const A: f64 = 0.6; // bar angle (rad)
 /// The free-flight test's relative margin (contact/free_flight.rs).
 const MARGIN: f64 = 1e-9;
-/// The rhomboid lattice of the HWD05 set-up (deg from +y toward +z).
-const RHOMBOID: [f64; 4] = [30.0, 150.0, 210.0, 330.0];
 
 fn bars(angles_rad: &[f64]) -> SupportGeometry {
     SupportGeometry::Bars(
@@ -55,7 +53,7 @@ fn bars(angles_rad: &[f64]) -> SupportGeometry {
 }
 
 fn rhomboid() -> SupportGeometry {
-    bars(&RHOMBOID.map(f64::to_radians))
+    canonical::rhomboid_lattice(C)
 }
 
 fn hole() -> SupportGeometry {

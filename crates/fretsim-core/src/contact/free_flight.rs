@@ -162,22 +162,14 @@ impl SupportContact {
 mod tests {
     use super::*;
     use crate::canonical;
-    use crate::case::{Bar, EdgeContact, Friction, SupportGeometry};
+    use crate::case::{EdgeContact, Friction, SupportGeometry};
 
     /// HWD05 cantilever clearance scale (m) and support width (m).
     const C: f64 = 2.0e-6;
     const W: f64 = 0.015;
 
     fn bars(angles_deg: &[f64]) -> SupportGeometry {
-        SupportGeometry::Bars(
-            angles_deg
-                .iter()
-                .map(|a| Bar {
-                    normal_angle_rad: a.to_radians(),
-                    clearance_m: C,
-                })
-                .collect(),
-        )
+        canonical::bars_at_deg(angles_deg, C)
     }
 
     /// The rhomboid lattice of the HWD05 set-up: normals at 30, 150, 210
@@ -302,6 +294,33 @@ mod tests {
         }
     }
 
+    /// The set-ups of the random-state tests: the rhomboid lattice, a
+    /// flat-bar pair at an oblique angle, one bar and a drilled hole.
+    fn random_setups() -> [(&'static str, SupportGeometry); 4] {
+        [
+            ("rhomboid lattice", bars(&RHOMBOID)),
+            ("flat-bar pair at 20 deg", bars(&[20.0, 200.0])),
+            ("one bar at 250 deg", bars(&[250.0])),
+            ("drilled hole", SupportGeometry::DrilledHole { clearance_m: C }),
+        ]
+    }
+
+    /// A random state of the support's nodes: displacements within 2.5 c,
+    /// slopes within 2.5 c over a third of an element (HWD05 cantilever,
+    /// 30 elements).
+    fn random_state(sup: &SupportContact, rnd: &mut impl FnMut() -> f64) -> Vec<f64> {
+        let le = 0.617 / 30.0;
+        let mut u = vec![0.0; sup.n_dofs()];
+        for k in 0..sup.nodes.len() {
+            let o = k * DOF_PER_NODE;
+            u[o + Dof::Uy as usize] = 5.0 * C * rnd();
+            u[o + Dof::Uz as usize] = 5.0 * C * rnd();
+            u[o + Dof::Sy as usize] = 5.0 * C / le * rnd();
+            u[o + Dof::Sz as usize] = 5.0 * C / le * rnd();
+        }
+        u
+    }
+
     /// Whatever the test proves free, the evaluation finds free: random
     /// states of the three support nodes (displacements within 2.5 c,
     /// slopes within 2.5 c over a third of an element, many states near a
@@ -313,27 +332,13 @@ mod tests {
     /// the point model, whose test is the evaluation's own).
     #[test]
     fn what_the_free_flight_test_proves_free_the_evaluation_finds_free() {
-        let le = 0.617 / 30.0;
-        let setups: [(&str, SupportGeometry); 4] = [
-            ("rhomboid lattice", bars(&RHOMBOID)),
-            ("flat-bar pair at 20 deg", bars(&[20.0, 200.0])),
-            ("one bar at 250 deg", bars(&[250.0])),
-            ("drilled hole", SupportGeometry::DrilledHole { clearance_m: C }),
-        ];
-        for (name, geometry) in setups {
+        for (name, geometry) in random_setups() {
             for width in [true, false] {
                 let mut sup = support(geometry.clone(), width);
                 let mut rnd = super::super::test_uniform(11);
                 let (mut free, mut proven) = (0usize, 0usize);
                 for _ in 0..8000 {
-                    let mut u = vec![0.0; sup.n_dofs()];
-                    for k in 0..sup.nodes.len() {
-                        let o = k * DOF_PER_NODE;
-                        u[o + Dof::Uy as usize] = 5.0 * C * rnd();
-                        u[o + Dof::Uz as usize] = 5.0 * C * rnd();
-                        u[o + Dof::Sy as usize] = 5.0 * C / le * rnd();
-                        u[o + Dof::Sz as usize] = 5.0 * C / le * rnd();
-                    }
+                    let u = random_state(&sup, &mut rnd);
                     let sure = sup.surely_free(&u);
                     let f = forces(&mut sup, &u);
                     let zero = f.iter().all(|&x| x == 0.0);
@@ -401,27 +406,13 @@ mod tests {
     /// proven free.
     #[test]
     fn what_the_free_flight_test_proves_free_is_within_the_clearance_all_over_the_support() {
-        let le = 0.617 / 30.0;
-        let setups: [(&str, SupportGeometry); 4] = [
-            ("rhomboid lattice", bars(&RHOMBOID)),
-            ("flat-bar pair at 20 deg", bars(&[20.0, 200.0])),
-            ("one bar at 250 deg", bars(&[250.0])),
-            ("drilled hole", SupportGeometry::DrilledHole { clearance_m: C }),
-        ];
-        for (name, geometry) in setups {
+        for (name, geometry) in random_setups() {
             for width in [true, false] {
                 let sup = support(geometry.clone(), width);
                 let mut rnd = super::super::test_uniform(23);
                 let mut proven = 0usize;
                 for _ in 0..4000 {
-                    let mut u = vec![0.0; sup.n_dofs()];
-                    for k in 0..sup.nodes.len() {
-                        let o = k * DOF_PER_NODE;
-                        u[o + Dof::Uy as usize] = 5.0 * C * rnd();
-                        u[o + Dof::Uz as usize] = 5.0 * C * rnd();
-                        u[o + Dof::Sy as usize] = 5.0 * C / le * rnd();
-                        u[o + Dof::Sz as usize] = 5.0 * C / le * rnd();
-                    }
+                    let u = random_state(&sup, &mut rnd);
                     let r = reach(&sup, &u);
                     if sup.surely_free(&u) {
                         proven += 1;

@@ -8,8 +8,8 @@
 //! and compare every step's accepted force with the fixed point of the
 //! same step solved from the same state to 1e-13.
 
-use fretsim_core::canonical::{rigid_mass_on_a_stop, single_node_stop};
-use fretsim_core::case::Friction;
+use fretsim_core::canonical::{rigid_mass_on_a_stop, single_node, single_node_stop, support};
+use fretsim_core::case::{Bar, ContactModel, Friction, Support, SupportGeometry};
 use fretsim_core::contact::SupportContact;
 use fretsim_core::integrator::{Integrator, State};
 
@@ -35,8 +35,13 @@ struct Record {
 /// from the same state before each step, a copy of the supports with a
 /// solve to 1e-13; compare the forces of each step.
 fn pressed_mass(friction: Friction, alpha: f64, rho: f64, load: impl Fn(f64) -> [f64; 2], steps: usize) -> Record {
+    pressed_on(single_node_stop(0.0, K, alpha, friction), rho, load, steps)
+}
+
+/// [`pressed_mass`] on the support `stop`.
+fn pressed_on(stop: SupportContact, rho: f64, load: impl Fn(f64) -> [f64; 2], steps: usize) -> Record {
     let dt = dt_for(rho);
-    let mut supports: Vec<SupportContact> = vec![single_node_stop(0.0, K, alpha, friction)];
+    let mut supports: Vec<SupportContact> = vec![stop];
     let mut loose = Integrator::new(rigid_mass_on_a_stop(), dt, EPS_F, 100, &mut supports);
     let mut tight_supports = supports.clone();
     let mut tight = Integrator::new(rigid_mass_on_a_stop(), dt, 1e-13, 200, &mut tight_supports);
@@ -145,5 +150,52 @@ fn damping_and_stick_slip_keep_the_accepted_force_within_the_tolerance() {
     for (friction, alpha, worst, share) in runs {
         assert!(worst <= 1.5, "{friction:?}, alpha {alpha}: error {worst} eps_F");
         assert!(share > 0.25, "{friction:?}, alpha {alpha}: {share}");
+    }
+}
+
+/// Two stops along the same normal, the second `c2` behind the first
+/// (K = 1e7 N/m each, no friction, no damping): the modulated press
+/// (10 N +- 50 %) brings the mass onto the second one and off it again
+/// every cycle, and on both the map of the contact forces contracts by
+/// twice the factor of one stop. The first-iteration estimate takes its
+/// factor from the steps measured in the configuration the step starts
+/// in; with one window for all configurations, the factors of the one-stop
+/// steps vouched for the two-stop ones and a force accepted after one
+/// evaluation was up to 1.81 eps_F off the fixed point (c2 = 1.2 um,
+/// rho = 0.02; 0.96 now).
+#[test]
+fn a_second_stop_engaging_keeps_the_accepted_force_within_the_tolerance() {
+    let two_stops = |c2: f64| {
+        let geometry = SupportGeometry::Bars(vec![
+            Bar {
+                normal_angle_rad: 0.0,
+                clearance_m: 0.0,
+            },
+            Bar {
+                normal_angle_rad: 0.0,
+                clearance_m: c2,
+            },
+        ]);
+        let stops = Support {
+            name: "two stops".into(),
+            contact_stiffness_n_per_m: K,
+            damping_alpha_s_per_m: 0.0,
+            friction: Friction::None,
+            ..support(0, geometry, ContactModel::Point)
+        };
+        SupportContact::new(&single_node(), &stops)
+    };
+    for (rho, behind) in [(0.02, 1.2), (0.02, 1.05), (0.05, 1.1)] {
+        // the static press puts the mass FN / K onto the first stop
+        let r = pressed_on(two_stops(behind * FN / K), rho, press(0.5, 0.0), 6000);
+        let share = r.single as f64 / r.steps as f64;
+        eprintln!(
+            "rho {rho}, second stop at {behind} FN / K: largest error {:.3} eps_F, {share:.3} after one evaluation",
+            r.worst
+        );
+        assert!(r.worst <= 1.0, "rho {rho}, {behind}: error {} eps_F", r.worst);
+        if rho <= 0.02 {
+            assert!(share > 0.15, "rho {rho}, {behind}: {share}");
+        }
     }
 }

@@ -726,6 +726,29 @@ impl SupportContact {
             })
     }
 
+    /// A key of the contact configuration the last committed step left:
+    /// per slot, out of contact, or in contact with its kind and whether it
+    /// sticks ([`SupportContact::configuration_unchanged`] compares an
+    /// evaluation with the same). The force solve keeps the contraction
+    /// factors it measures apart by this key: a factor measured with one
+    /// bar touching does not vouch for the step once a second one touches.
+    pub(crate) fn configuration_key(&self) -> u64 {
+        self.slots
+            .iter()
+            .zip(&self.committed_kind)
+            .fold(0u64, |key, (slot, &kind)| {
+                let code = if slot.in_contact {
+                    1 + 2 * kind as u64 + u64::from(slot.sticking)
+                } else {
+                    0
+                };
+                // three bits per slot: exact up to 21 slots (beyond, two
+                // configurations may share a key, which only lets them
+                // share their factors)
+                key.rotate_left(3) ^ code
+            })
+    }
+
     /// Commit the friction memory after a converged step.
     ///
     /// `u` are the contact DOFs at the end of the step. A spring-damper

@@ -94,6 +94,8 @@ pub(super) struct Solve {
     /// Its first residual relative to the force, `|F(f_0) - f_0| / |F(f_0)|`
     /// (NaN in free flight).
     pub(super) first_residual: f64,
+    /// No contact force at the step's end.
+    pub(super) free: bool,
 }
 
 /// Largest contraction factor of the fixed-point iteration for which its
@@ -250,6 +252,12 @@ impl Contractions {
         self.recent.iter().fold(0.0f64, |m, &r| m.max(r))
     }
 
+    /// `steps` steps measured nothing in this window's configuration.
+    pub(super) fn age_by(&mut self, steps: u64) {
+        let n = u32::try_from(steps).unwrap_or(u32::MAX);
+        self.unmeasured = self.unmeasured.saturating_add(n);
+    }
+
     /// Record a step's factors: `last` the ratio of its last two
     /// residuals, `late` that of its third or later residual to the one
     /// before (NaN: not measured).
@@ -265,6 +273,98 @@ impl Contractions {
         self.next = (self.next + 1) % CONTRACTION_WINDOW;
         self.filled = (self.filled + 1).min(CONTRACTION_WINDOW);
         self.unmeasured = 0;
+    }
+}
+
+/// The key of the supports' committed contact configuration
+/// ([`SupportContact::configuration_key`], combined over the supports: a
+/// collision only lets two configurations share their factors).
+pub(super) fn configuration_key(supports: &[SupportContact]) -> u64 {
+    supports.iter().fold(0u64, |key, s| {
+        key.wrapping_mul(0x0000_0100_0000_01b3) ^ s.configuration_key()
+    })
+}
+
+/// Contact configurations whose contraction factors are kept apart
+/// ([`ByConfiguration`]).
+pub(super) const CONFIGURATIONS: usize = 8;
+
+/// The [`Contractions`] of each of the last [`CONFIGURATIONS`] contact
+/// configurations ([`SupportContact::configuration_key`] over the
+/// supports): a step's first-iteration estimate and its measurement policy
+/// come from the factors measured in the configuration the step starts
+/// in, and a step's measured factors go to the configuration it ends in.
+/// The map of the contact forces contracts by a different factor in each
+/// configuration (a mass on two stops: twice the factor of one), so a
+/// window measured in one does not vouch for a step in another (with one
+/// window for all, a force accepted after one evaluation was 1.8 eps_F off
+/// the fixed point where a second stop engages behind the first,
+/// tests/first_iteration.rs). Every step counts towards the staleness of
+/// every configuration's window ([`CONTRACTION_REFRESH`]); the least
+/// recently seen configuration makes room for a new one.
+#[derive(Debug, Clone)]
+pub(super) struct ByConfiguration {
+    keys: [u64; CONFIGURATIONS],
+    sets: [Contractions; CONFIGURATIONS],
+    /// The step count each set has been aged to (0: a slot never used).
+    seen: [u64; CONFIGURATIONS],
+    /// Steps recorded.
+    steps: u64,
+    /// The slot of the last lookup.
+    last: usize,
+}
+
+impl Default for ByConfiguration {
+    fn default() -> Self {
+        ByConfiguration {
+            keys: [0; CONFIGURATIONS],
+            sets: [Contractions::default(); CONFIGURATIONS],
+            seen: [0; CONFIGURATIONS],
+            steps: 0,
+            last: 0,
+        }
+    }
+}
+
+impl ByConfiguration {
+    /// The slot of configuration `key`, its window aged by the steps
+    /// recorded in other configurations since it was last seen; the least
+    /// recently seen slot, reset as for the first step, when `key` is not
+    /// kept.
+    pub(super) fn slot(&mut self, key: u64) -> usize {
+        let hit = |b: &Self, i: usize| b.seen[i] > 0 && b.keys[i] == key;
+        let i = if hit(self, self.last) {
+            self.last
+        } else if let Some(i) = (0..CONFIGURATIONS).find(|&i| hit(self, i)) {
+            i
+        } else {
+            let i = (0..CONFIGURATIONS).min_by_key(|&i| self.seen[i]).unwrap_or(0);
+            self.keys[i] = key;
+            self.sets[i] = Contractions::default();
+            self.seen[i] = self.steps + 1;
+            i
+        };
+        // (seen is one past the step count the window has been aged to)
+        let missed = self.steps + 1 - self.seen[i];
+        if missed > 0 {
+            self.sets[i].age_by(missed);
+            self.seen[i] = self.steps + 1;
+        }
+        self.last = i;
+        i
+    }
+
+    /// The factors of slot `i` ([`ByConfiguration::slot`]).
+    pub(super) fn at(&mut self, i: usize) -> &mut Contractions {
+        &mut self.sets[i]
+    }
+
+    /// Record a step's factors in slot `i` ([`Contractions::record`]): the
+    /// step ages every other configuration's window.
+    pub(super) fn record(&mut self, i: usize, last: f64, late: f64) {
+        self.sets[i].record(last, late);
+        self.steps += 1;
+        self.seen[i] = self.steps + 1;
     }
 }
 
@@ -550,6 +650,7 @@ pub(super) fn pseudo_force(
             contraction: f64::NAN,
             late_contraction: f64::NAN,
             first_residual: f64::NAN,
+            free: true,
         };
     }
     for &a in p.active {
@@ -659,7 +760,9 @@ pub(super) fn pseudo_force(
     // with it:
     flex_times(p.cols, p.ranges, p.active, f_old, gf);
     let mut work = 0.0;
+    let mut free = true;
     for (&a, &g) in p.active.iter().zip(gf.iter()) {
+        free &= f_old[a] == 0.0;
         let u_new = u_star[a] + g;
         // contact work, trapezoidal: the exact discrete work of
         // average-acceleration Newmark
@@ -682,5 +785,6 @@ pub(super) fn pseudo_force(
         contraction,
         late_contraction,
         first_residual,
+        free,
     }
 }

@@ -190,7 +190,7 @@ pub struct Integrator {
     tol: f64,
     max_iter: u32,
     /// Contraction factors of the fixed-point iteration in recent steps.
-    contractions: Contractions,
+    contractions: ByConfiguration,
     /// Iteration counters.
     pub stats: IterationStats,
     /// Energy accumulators (reset by the driver at the end of the transient).
@@ -302,7 +302,7 @@ impl Integrator {
             g_res: vec![0.0; na],
             tol,
             max_iter: max_iter.max(1),
-            contractions: Contractions::default(),
+            contractions: ByConfiguration::default(),
             stats: IterationStats::default(),
             energy: EnergyTerms::default(),
             track_energy: true,
@@ -448,6 +448,21 @@ impl Integrator {
         }
         let mut iters = 0u32;
         if !self.active.is_empty() {
+            // the factors measured in the configuration the step starts in
+            // (no contact force at the step's start: every slot is out of
+            // contact, key 0)
+            let start_key = if st.free { 0 } else { configuration_key(supports) };
+            let slot = self.contractions.slot(start_key);
+            let c = self.contractions.at(slot);
+            let (floor, first, measure) = (
+                c.floor(),
+                if self.motion_test || !c.plausible() {
+                    f64::INFINITY
+                } else {
+                    c.first_estimate()
+                },
+                !self.motion_test && c.should_measure(),
+            );
             let out = pseudo_force(
                 PseudoForce {
                     active: &self.active,
@@ -459,7 +474,7 @@ impl Integrator {
                     tol: self.tol,
                     max_iter: self.max_iter,
                     motion_test: self.motion_test,
-                    contraction: self.contractions.floor(),
+                    contraction: floor,
                     // (not on the motion: the map of indeterminate forces
                     // does not contract along the directions `G` cannot
                     // see, and one evaluation there lets the contact's
@@ -468,12 +483,8 @@ impl Integrator {
                     // lattice)
                     // (nor where no recent first iterate came close: the
                     // configuration check would be spent for nothing)
-                    first_contraction: if self.motion_test || !self.contractions.plausible() {
-                        f64::INFINITY
-                    } else {
-                        self.contractions.first_estimate()
-                    },
-                    measure: !self.motion_test && self.contractions.should_measure(),
+                    first_contraction: first,
+                    measure,
                 },
                 &self.u_star,
                 &mut self.v_star,
@@ -490,8 +501,16 @@ impl Integrator {
                 supports,
             );
             iters = out.iters;
-            self.contractions.record_first(out.first_residual, self.tol);
-            self.contractions.record(out.contraction, out.late_contraction);
+            self.contractions.at(slot).record_first(out.first_residual, self.tol);
+            // (the factors the step measured belong to the configuration it
+            // ended in)
+            let end_key = if out.free { 0 } else { configuration_key(supports) };
+            let end = if end_key == start_key {
+                slot
+            } else {
+                self.contractions.slot(end_key)
+            };
+            self.contractions.record(end, out.contraction, out.late_contraction);
             if out.newton > 0 {
                 self.stats.newton_steps += 1;
                 self.stats.newton_iterations += out.newton as u64;
@@ -872,6 +891,74 @@ mod tests {
         assert!(c.needs_measurement());
         c.record(0.003, 0.003);
         assert_eq!(c.first_estimate(), 0.003);
+    }
+
+    /// Each contact configuration has its own window: eight factors
+    /// measured in configuration 1 are offered there and not in
+    /// configuration 2, which starts empty; steps recorded in 2 age 1's
+    /// window (withheld after [`CONTRACTION_REFRESH`] of them); beyond
+    /// [`CONFIGURATIONS`] configurations the least recently seen one is
+    /// forgotten.
+    #[test]
+    fn each_configuration_keeps_its_own_factors() {
+        let mut b = ByConfiguration::default();
+        let one = b.slot(1);
+        for _ in 0..CONTRACTION_WINDOW {
+            b.record(one, 0.01, 0.01);
+        }
+        let one = b.slot(1);
+        assert_eq!(b.at(one).first_estimate(), 0.01);
+        let two = b.slot(2);
+        assert_ne!(one, two);
+        assert_eq!(b.at(two).first_estimate(), f64::INFINITY);
+        assert!(b.at(two).needs_measurement());
+        for _ in 0..CONTRACTION_WINDOW {
+            b.record(two, 0.04, 0.04);
+        }
+        // each its own
+        let two = b.slot(2);
+        assert_eq!(b.at(two).first_estimate(), 0.04);
+        let one = b.slot(1);
+        assert_eq!(b.at(one).first_estimate(), 0.01, "eight steps in 2 leave 1 recent");
+        // steps in configuration 2 age configuration 1
+        let two = b.slot(2);
+        for _ in 0..CONTRACTION_REFRESH - CONTRACTION_WINDOW as u32 {
+            b.record(two, f64::NAN, f64::NAN);
+        }
+        let one = b.slot(1);
+        assert_eq!(
+            b.at(one).first_estimate(),
+            f64::INFINITY,
+            "stale after 32 steps elsewhere"
+        );
+        // for 2 itself those were 24 steps without a measurement: still
+        // recent, stale after eight more
+        let two = b.slot(2);
+        assert_eq!(b.at(two).first_estimate(), 0.04);
+        for _ in 0..CONTRACTION_WINDOW {
+            b.record(two, f64::NAN, f64::NAN);
+        }
+        let two = b.slot(2);
+        assert_eq!(b.at(two).first_estimate(), f64::INFINITY);
+        // more configurations than slots: the least recently seen goes
+        // (the floor, the last factor recorded, tells a kept set from a
+        // new one)
+        let mut b = ByConfiguration::default();
+        for key in 0..CONFIGURATIONS as u64 {
+            let i = b.slot(key);
+            b.record(i, 0.02, f64::NAN);
+        }
+        let i = b.slot(0);
+        assert_eq!(b.at(i).floor(), 0.02);
+        // 0 was just seen: key 1 is the least recent and makes room
+        let i = b.slot(100);
+        assert_eq!(b.at(i).floor(), 1.0);
+        for key in [0, 2, 7] {
+            let i = b.slot(key);
+            assert_eq!(b.at(i).floor(), 0.02, "key {key} kept");
+        }
+        let i = b.slot(1);
+        assert_eq!(b.at(i).floor(), 1.0, "key 1 was forgotten");
     }
 
     /// A step measures the window's factor (a third evaluation) only while

@@ -223,6 +223,8 @@ pub struct SupportContact {
     adherent: Vec<bool>,
     /// Per slot: the kind of contact at the last committed step.
     committed_kind: Vec<ContactType>,
+    /// [`SupportContact::configuration_key`] of the committed state.
+    config_key: u64,
     /// The last commit found no contact on any slot, and nothing has
     /// touched the memory, the outputs or the rows since: a commit of a
     /// free step would write what they hold ([`SupportContact::commit_free`]).
@@ -326,6 +328,7 @@ impl SupportContact {
             slid: vec![false; n_slots],
             adherent: vec![false; n_slots],
             committed_kind: vec![ContactType::default(); n_slots],
+            config_key: 0,
             settled: false,
         }
     }
@@ -427,6 +430,7 @@ impl SupportContact {
         self.slots.copy_from_slice(&m.slots);
         self.outputs.copy_from_slice(&m.outputs);
         self.slid.copy_from_slice(&m.slid);
+        self.config_key = self.key_of_slots();
     }
 
     /// Reset the friction memory (start of a run).
@@ -438,6 +442,7 @@ impl SupportContact {
         for o in &mut self.outputs {
             *o = SlotOutput::default();
         }
+        self.config_key = self.key_of_slots();
     }
 
     /// Evaluate the contact forces for trial displacements `u` and
@@ -733,20 +738,15 @@ impl SupportContact {
     /// factors it measures apart by this key: a factor measured with one
     /// bar touching does not vouch for the step once a second one touches.
     pub(crate) fn configuration_key(&self) -> u64 {
+        self.config_key
+    }
+
+    /// [`SupportContact::configuration_key`] from the slots.
+    fn key_of_slots(&self) -> u64 {
         self.slots
             .iter()
             .zip(&self.committed_kind)
-            .fold(0u64, |key, (slot, &kind)| {
-                let code = if slot.in_contact {
-                    1 + 2 * kind as u64 + u64::from(slot.sticking)
-                } else {
-                    0
-                };
-                // three bits per slot: exact up to 21 slots (beyond, two
-                // configurations may share a key, which only lets them
-                // share their factors)
-                key.rotate_left(3) ^ code
-            })
+            .fold(0u64, |key, (slot, &kind)| add_to_key(key, slot, kind))
     }
 
     /// Commit the friction memory after a converged step.
@@ -759,6 +759,7 @@ impl SupportContact {
     pub fn commit(&mut self, u: &[f64]) {
         let nd = self.n_dofs();
         let sdfm = matches!(self.friction, Friction::SpringDamper { .. });
+        let mut key = 0;
         for k in 0..self.slots.len() {
             let slot = &mut self.slots[k];
             let out = &self.outputs[k];
@@ -785,8 +786,10 @@ impl SupportContact {
                 self.committed_rows[k] = self.rows[k];
             }
             self.committed_kind[k] = out.kind;
+            key = add_to_key(key, &self.slots[k], out.kind);
         }
         self.settled = !self.outputs.iter().any(|o| o.normal_n > 0.0);
+        self.config_key = key;
     }
 
     /// [`SupportContact::commit`] at the end of a free-flight step (no
@@ -974,6 +977,20 @@ fn test_uniform(mut seed: u64) -> impl FnMut() -> f64 {
 #[inline]
 fn norm2(x: [f64; 2]) -> f64 {
     (x[0] * x[0] + x[1] * x[1]).sqrt()
+}
+
+/// [`SupportContact::configuration_key`] with one more slot: three bits,
+/// out of contact (0) or in contact with its kind and whether it sticks;
+/// exact up to 21 slots (beyond, two configurations may share a key, which
+/// only lets them share their contraction factors).
+#[inline]
+fn add_to_key(key: u64, slot: &FrictionSlot, kind: ContactType) -> u64 {
+    let code = if slot.in_contact {
+        1 + 2 * kind as u64 + u64::from(slot.sticking)
+    } else {
+        0
+    };
+    key.rotate_left(3) ^ code
 }
 
 /// The two components `[t, a]` of the rows times `x` (the support's

@@ -94,8 +94,6 @@ pub(super) struct Solve {
     /// Its first residual relative to the force, `|F(f_0) - f_0| / |F(f_0)|`
     /// (NaN in free flight).
     pub(super) first_residual: f64,
-    /// No contact force at the step's end.
-    pub(super) free: bool,
 }
 
 /// Largest contraction factor of the fixed-point iteration for which its
@@ -331,7 +329,17 @@ impl ByConfiguration {
     /// recorded in other configurations since it was last seen; the least
     /// recently seen slot, reset as for the first step, when `key` is not
     /// kept.
+    #[inline]
     pub(super) fn slot(&mut self, key: u64) -> usize {
+        if self.seen[self.last] == self.steps + 1 && self.keys[self.last] == key {
+            // the configuration of the last lookup, already aged
+            return self.last;
+        }
+        self.slot_slow(key)
+    }
+
+    /// [`ByConfiguration::slot`] but for the last lookup's configuration.
+    fn slot_slow(&mut self, key: u64) -> usize {
         let hit = |b: &Self, i: usize| b.seen[i] > 0 && b.keys[i] == key;
         let i = if hit(self, self.last) {
             self.last
@@ -650,7 +658,6 @@ pub(super) fn pseudo_force(
             contraction: f64::NAN,
             late_contraction: f64::NAN,
             first_residual: f64::NAN,
-            free: true,
         };
     }
     for &a in p.active {
@@ -760,9 +767,7 @@ pub(super) fn pseudo_force(
     // with it:
     flex_times(p.cols, p.ranges, p.active, f_old, gf);
     let mut work = 0.0;
-    let mut free = true;
     for (&a, &g) in p.active.iter().zip(gf.iter()) {
-        free &= f_old[a] == 0.0;
         let u_new = u_star[a] + g;
         // contact work, trapezoidal: the exact discrete work of
         // average-acceleration Newmark
@@ -785,6 +790,5 @@ pub(super) fn pseudo_force(
         contraction,
         late_contraction,
         first_residual,
-        free,
     }
 }

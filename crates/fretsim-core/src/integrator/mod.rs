@@ -449,9 +449,7 @@ impl Integrator {
         let mut iters = 0u32;
         if !self.active.is_empty() {
             // the factors measured in the configuration the step starts in
-            // (no contact force at the step's start: every slot is out of
-            // contact, key 0)
-            let start_key = if st.free { 0 } else { configuration_key(supports) };
+            let start_key = configuration_key(supports);
             let slot = self.contractions.slot(start_key);
             let c = self.contractions.at(slot);
             let (floor, first, measure) = (
@@ -504,7 +502,7 @@ impl Integrator {
             self.contractions.at(slot).record_first(out.first_residual, self.tol);
             // (the factors the step measured belong to the configuration it
             // ended in)
-            let end_key = if out.free { 0 } else { configuration_key(supports) };
+            let end_key = configuration_key(supports);
             let end = if end_key == start_key {
                 slot
             } else {

@@ -1,0 +1,132 @@
+//! What the mutation runs of the closed forms of `contact::segment` and of
+//! the rest of `modal` found no test for, against closed forms on the
+//! SI-scale tubes of `segment_contact.rs` and `modal_basis.rs`.
+//!
+//! The modal tests use the steam-generator tube of `modal_basis.rs`
+//! (outer diameter 19.05 mm, wall 1.09 mm, E = 2e11 Pa, 8000 kg/m^3,
+//! 1 m, 40 Hermite elements), whose first three Euler-Bernoulli
+//! frequencies are within 1e-6 of `(beta L)^2 / (2 pi L^2) sqrt(E I / m)`;
+//! the tolerance is 1e-4 (the discretisation, as there).
+
+use std::f64::consts::PI;
+
+use fretsim_core::case::{FlexuralCount, ModeSelection};
+use fretsim_core::modal::{joint_acceptances, unconstrained_modes, ModalBasis, Plane};
+use fretsim_core::tube::{dof_index, Dof, NodeConstraint, Section, Tube};
+
+const E: f64 = 2.0e11;
+const RHO: f64 = 8000.0;
+const OD: f64 = 0.01905;
+const WALL: f64 = 0.00109;
+const L: f64 = 1.0;
+const N_EL: usize = 40;
+
+/// Cantilever `cos cosh = -1`, by bisection to 1e-15.
+const CANTILEVER: [f64; 3] = [1.875_104_068_711_961, 4.694_091_132_974_174, 7.854_757_438_237_613];
+/// Pinned-guided: half of a pinned-pinned beam of length 2 L, its modes
+/// symmetric about the middle, `beta L = (2 n - 1) pi / 2`.
+const PINNED_GUIDED: [f64; 3] = [0.5 * PI, 1.5 * PI, 2.5 * PI];
+
+fn free_tube(n_el: usize) -> Tube {
+    let section = Section::circular_tube(OD, WALL);
+    let m = RHO * section.area_m2;
+    Tube::uniform(L, n_el, section, E, m)
+}
+
+fn cantilever(n_el: usize) -> Tube {
+    let mut t = free_tube(n_el);
+    t.constraints[0] = NodeConstraint::CLAMPED;
+    t
+}
+
+fn per_plane(n: usize) -> ModeSelection {
+    ModeSelection {
+        flexural: FlexuralCount::PerPlane(n),
+        axial: 0,
+        torsion: 0,
+    }
+}
+
+/// A constraint fixing only the listed DOFs.
+fn fixing(dofs: &[Dof]) -> NodeConstraint {
+    let mut c = NodeConstraint::FREE;
+    for &d in dofs {
+        c.fixed[d as usize] = true;
+    }
+    c
+}
+
+fn euler_bernoulli_hz(t: &Tube, beta_l: f64) -> f64 {
+    let ei = t.youngs_modulus_pa * t.section.second_moment_m4;
+    beta_l * beta_l / (2.0 * PI * L * L) * (ei / t.mass_per_length_kg_per_m).sqrt()
+}
+
+fn plane_freqs(b: &ModalBasis, p: Plane) -> Vec<f64> {
+    b.frequencies_hz
+        .iter()
+        .zip(&b.planes)
+        .filter(|(_, &q)| q == p)
+        .map(|(&f, _)| f)
+        .collect()
+}
+
+fn assert_beam_freqs(label: &str, t: &Tube, got: &[f64], betas: &[f64]) {
+    assert_eq!(got.len(), betas.len(), "{label}: {got:?}");
+    for (g, &bl) in got.iter().zip(betas) {
+        let want = euler_bernoulli_hz(t, bl);
+        assert!(
+            (g / want - 1.0).abs() < 1e-4,
+            "{label}: {g} Hz vs {want} Hz (beta L {bl})"
+        );
+    }
+}
+
+/// The z plane is solved on its own whenever its free DOFs are not the y
+/// plane's moved over by one, also when no pair of them is: a tube pinned
+/// at x = 0 in y (the slope free) with its tip slope held in y, and clamped
+/// at x = 0 in z with a free tip. Both planes have 2 N free DOFs, but the
+/// y list starts with the slope of node 0 and the z list with the
+/// displacement of node 1, so every y DOF is 4 or 2 short of its z partner.
+/// y is pinned-guided (`beta L = pi/2, 3 pi/2, 5 pi/2`), z a cantilever.
+#[test]
+fn planes_whose_free_dofs_pair_up_nowhere_are_solved_apart() {
+    let mut t = free_tube(N_EL);
+    t.constraints[0] = fixing(&[Dof::Ux, Dof::Uy, Dof::Uz, Dof::Rx, Dof::Sz]);
+    t.constraints[N_EL] = fixing(&[Dof::Sy]);
+    let b = unconstrained_modes(&t, &[], &per_plane(3)).unwrap();
+    assert_beam_freqs("pinned-guided in y", &t, &plane_freqs(&b, Plane::Y), &PINNED_GUIDED);
+    assert_beam_freqs("cantilever in z", &t, &plane_freqs(&b, Plane::Z), &CANTILEVER);
+}
+
+/// The joint acceptance of a mode in an oblique plane (`Plane::Mixed`) is
+/// taken along the mode's own direction, `sqrt(J_y^2 + J_z^2)`: the first
+/// cantilever mode turned by 0.6 rad out of the y plane (its y shape times
+/// cos 0.6 on the y DOFs and times sin 0.6 on the z DOFs, still mass
+/// normalised) has the planar mode's classical full-span acceptance
+/// `2 sigma_1 / (beta_1 L)` (sigma_1 = 0.734096), within the
+/// discretisation's 1e-4; so does the planar mode itself.
+#[test]
+fn an_oblique_mode_takes_its_joint_acceptance_along_its_own_direction() {
+    let t = cantilever(N_EL);
+    let planar = unconstrained_modes(&t, &[], &per_plane(1)).unwrap();
+    let y = planar.planes.iter().position(|&p| p == Plane::Y).unwrap();
+    let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+    let mut oblique = planar.clone();
+    oblique.frequencies_hz = vec![planar.frequencies_hz[y]];
+    oblique.omega_rad_per_s = vec![planar.omega_rad_per_s[y]];
+    oblique.planes = vec![Plane::Mixed];
+    oblique.shapes = nalgebra::DMatrix::zeros(t.n_dofs(), 1);
+    for n in 0..=N_EL {
+        for (along_y, along_z) in [(Dof::Uy, Dof::Uz), (Dof::Sy, Dof::Sz)] {
+            let v = planar.shapes[(dof_index(n, along_y), y)];
+            oblique.shapes[(dof_index(n, along_y), 0)] = c * v;
+            oblique.shapes[(dof_index(n, along_z), 0)] = s * v;
+        }
+    }
+    let want = 2.0 * 0.734_096 / 1.875_104;
+    let j_planar = joint_acceptances(&t, &planar, (0.0, L))[y].abs();
+    let j_oblique = joint_acceptances(&t, &oblique, (0.0, L))[0];
+    for (what, j) in [("planar", j_planar), ("oblique", j_oblique)] {
+        assert!((j / want - 1.0).abs() < 1e-4, "{what}: J = {j} vs {want}");
+    }
+}

@@ -1689,4 +1689,40 @@ mod tests {
         assert_eq!(out[3], 0.0);
         assert_eq!(out[9], 0.0);
     }
+
+    /// The closed forms of two disjoint intervals added (`ShapeIntegrals::add`,
+    /// as for a load of two segments) are the integrals over their union in
+    /// every table, the linear `psi` ones too, which the segment load does
+    /// not read: [0.1, 0.35] and [0.6, 0.95] against the test-side
+    /// quadrature (exact for these polynomials of degree <= 6), round-off
+    /// relative to the larger of the value and 1e-3 of the union's length.
+    #[test]
+    fn shape_integrals_of_two_intervals_add_in_every_table() {
+        let (a, b) = ((0.1, 0.35), (0.6, 0.95));
+        let mut s = shape_integrals(a.0, a.1);
+        s.add(&shape_integrals(b.0, b.1));
+        let union = |f: &dyn Fn(f64) -> f64| quad(f, a.0, a.1) + quad(f, b.0, b.1);
+        let close = |got: f64, want: f64, what: &str| {
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs().max(1e-3 * 0.6),
+                "{what}: {got} vs {want}"
+            );
+        };
+        for i in 0..4 {
+            for j in 0..4 {
+                let nn = union(&|x| hermite(x, 1.0)[i] * hermite(x, 1.0)[j]);
+                close(s.nn[i][j], nn, &format!("nn[{i}][{j}]"));
+                let n_dn = union(&|x| hermite(x, 1.0)[i] * hermite_dx(x, 1.0)[j]);
+                close(s.n_dn[i][j], n_dn, &format!("n_dn[{i}][{j}]"));
+            }
+            close(s.n[i], union(&|x| hermite(x, 1.0)[i]), &format!("n[{i}]"));
+            for k in 0..2 {
+                let psi_n = union(&|x| linear(x)[k] * hermite(x, 1.0)[i]);
+                close(s.psi_n[k][i], psi_n, &format!("psi_n[{k}][{i}]"));
+            }
+        }
+        for k in 0..2 {
+            close(s.psi[k], union(&|x| linear(x)[k]), &format!("psi[{k}]"));
+        }
+    }
 }

@@ -130,3 +130,23 @@ fn an_oblique_mode_takes_its_joint_acceptance_along_its_own_direction() {
         assert!((j / want - 1.0).abs() < 1e-4, "{what}: J = {j} vs {want}");
     }
 }
+
+/// A total flexural count takes its modes from y alone when z has none to
+/// give: a cantilever held in z at every node (a tube guided in a slot
+/// along y) with `FlexuralCount::Total(3)` has the three lowest cantilever
+/// modes in y, and no z mode.
+#[test]
+fn a_total_count_takes_from_y_alone_when_z_is_held_everywhere() {
+    let mut t = cantilever(N_EL);
+    for n in 1..=N_EL {
+        t.constraints[n] = fixing(&[Dof::Uz, Dof::Sz]);
+    }
+    let sel = ModeSelection {
+        flexural: FlexuralCount::Total(3),
+        axial: 0,
+        torsion: 0,
+    };
+    let b = unconstrained_modes(&t, &[], &sel).unwrap();
+    assert_eq!(b.planes, vec![Plane::Y; 3]);
+    assert_beam_freqs("cantilever in y", &t, &b.frequencies_hz, &CANTILEVER);
+}

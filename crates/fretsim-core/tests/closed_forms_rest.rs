@@ -86,7 +86,7 @@ fn assert_beam_freqs(label: &str, t: &Tube, got: &[f64], betas: &[f64]) {
 /// at x = 0 in y (the slope free) with its tip slope held in y, and clamped
 /// at x = 0 in z with a free tip. Both planes have 2 N free DOFs, but the
 /// y list starts with the slope of node 0 and the z list with the
-/// displacement of node 1, so every y DOF is 4 or 2 short of its z partner.
+/// displacement of node 1, so every y DOF is 4 short of its z partner.
 /// y is pinned-guided (`beta L = pi/2, 3 pi/2, 5 pi/2`), z a cantilever.
 #[test]
 fn planes_whose_free_dofs_pair_up_nowhere_are_solved_apart() {

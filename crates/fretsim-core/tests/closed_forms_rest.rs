@@ -1,8 +1,9 @@
 //! What the mutation runs of the closed forms of `contact::segment` and of
-//! the rest of `modal` found no test for, against closed forms on the
-//! SI-scale tubes of `segment_contact.rs` and `modal_basis.rs`.
+//! the rest of `modal` found no test for, where the public API reaches it
+//! (the segment run's one find, `ShapeIntegrals::add`, is private: its test
+//! is in the module), against closed forms.
 //!
-//! The modal tests use the steam-generator tube of `modal_basis.rs`
+//! The tests use the steam-generator tube of `modal_basis.rs`
 //! (outer diameter 19.05 mm, wall 1.09 mm, E = 2e11 Pa, 8000 kg/m^3,
 //! 1 m, 40 Hermite elements), whose first three Euler-Bernoulli
 //! frequencies are within 1e-6 of `(beta L)^2 / (2 pi L^2) sqrt(E I / m)`;

@@ -1086,3 +1086,51 @@ fn add_kinematic_rows(w: &LoadWeights, o0: usize, n: [f64; 2], radius: f64, scal
         rows[1][o + Dof::Sz as usize] -= radius * ss * n[1];
     }
 }
+
+#[cfg(test)]
+mod key_tests {
+    use super::*;
+
+    /// Every configuration of one to three slots (each out of contact, or
+    /// in point, segment or edge contact, sticking or sliding: 7 states
+    /// a slot) has its own key, and the same configuration always the
+    /// same one.
+    #[test]
+    fn configuration_keys_tell_every_configuration_apart() {
+        let kinds = [ContactType::Point, ContactType::Segment, ContactType::Edge];
+        // (in contact, kind, sticking) of a slot: 7 states
+        let mut states = vec![(false, ContactType::Point, false)];
+        for &kind in &kinds {
+            for sticking in [false, true] {
+                states.push((true, kind, sticking));
+            }
+        }
+        let key = |config: &[usize]| {
+            config.iter().fold(0u64, |k, &i| {
+                let (in_contact, kind, sticking) = states[i];
+                let slot = FrictionSlot {
+                    in_contact,
+                    sticking,
+                    ..FrictionSlot::default()
+                };
+                add_to_key(k, &slot, kind)
+            })
+        };
+        for n in 1..=3u32 {
+            let count = 7usize.pow(n);
+            let mut seen = std::collections::HashMap::new();
+            for code in 0..count {
+                let config: Vec<usize> = (0..n).map(|j| code / 7usize.pow(j) % 7).collect();
+                let k = key(&config);
+                assert_eq!(k, key(&config));
+                if let Some(other) = seen.insert(k, config.clone()) {
+                    panic!("{config:?} and {other:?} share the key {k}");
+                }
+            }
+            assert_eq!(seen.len(), count);
+        }
+        // a slot out of contact adds nothing but a place: all out of
+        // contact is key 0, whatever the slot count
+        assert_eq!(key(&[0, 0, 0]), 0);
+    }
+}

@@ -278,9 +278,15 @@ impl Contractions {
 /// ([`SupportContact::configuration_key`], combined over the supports: a
 /// collision only lets two configurations share their factors).
 pub(super) fn configuration_key(supports: &[SupportContact]) -> u64 {
-    supports.iter().fold(0u64, |key, s| {
-        key.wrapping_mul(0x0000_0100_0000_01b3) ^ s.configuration_key()
-    })
+    supports
+        .iter()
+        .fold(0u64, |key, s| combine_keys(key, s.configuration_key()))
+}
+
+/// The key of the supports so far, `key`, with one more support's.
+#[inline]
+pub(super) fn combine_keys(key: u64, support_key: u64) -> u64 {
+    key.wrapping_mul(0x0000_0100_0000_01b3) ^ support_key
 }
 
 /// Contact configurations whose contraction factors are kept apart

@@ -938,6 +938,21 @@ mod tests {
         }
         let two = b.slot(2);
         assert_eq!(b.at(two).first_estimate(), f64::INFINITY);
+        // as the force solve uses it, a lookup and a record a step: a
+        // window ages by one step a step, stale after 32 steps without a
+        // measurement, not sooner
+        let mut b = ByConfiguration::default();
+        for _ in 0..CONTRACTION_WINDOW {
+            let i = b.slot(7);
+            b.record(i, 0.03, 0.03);
+        }
+        for k in 0..CONTRACTION_REFRESH {
+            let i = b.slot(7);
+            assert_eq!(b.at(i).first_estimate(), 0.03, "{k} steps without a measurement");
+            b.record(i, f64::NAN, f64::NAN);
+        }
+        let i = b.slot(7);
+        assert_eq!(b.at(i).first_estimate(), f64::INFINITY);
         // more configurations than slots: the least recently seen goes
         // (the floor, the last factor recorded, tells a kept set from a
         // new one)
@@ -957,6 +972,26 @@ mod tests {
         }
         let i = b.slot(1);
         assert_eq!(b.at(i).floor(), 1.0, "key 1 was forgotten");
+    }
+
+    /// The supports' keys combined tell apart every pair of keys of two
+    /// supports in the states of their first two slots (0-63 each: 3 bits
+    /// a slot); one support's key is its own, and a third support's key
+    /// changes the whole.
+    #[test]
+    fn combined_keys_tell_every_pair_of_supports_apart() {
+        let mut seen = std::collections::HashMap::new();
+        for a in 0..64u64 {
+            for b in 0..64u64 {
+                let k = combine_keys(combine_keys(0, a), b);
+                if let Some(other) = seen.insert(k, (a, b)) {
+                    panic!("({a}, {b}) and {other:?} share the key {k}");
+                }
+            }
+        }
+        assert_eq!(combine_keys(0, 5), 5, "one support: its own key");
+        let two = combine_keys(combine_keys(0, 3), 4);
+        assert_ne!(combine_keys(two, 1), combine_keys(two, 2));
     }
 
     /// A step measures the window's factor (a third evaluation) only while

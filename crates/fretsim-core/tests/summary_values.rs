@@ -232,3 +232,115 @@ fn a_record_still_building_up_is_reported_not_stationary() {
         }
     }
 }
+
+#[test]
+fn a_static_drag_alone_gives_zero_ratios_not_infinite_ones() {
+    // The cantilever pressed by a static drag s alone (no fluctuating
+    // force, so F_tur = 0 and W_tur = 0) onto a point bar along +z (K =
+    // 1e6 N/m, C = 10 um), s deflecting the free tube 5 C there. The run
+    // starts in the static equilibrium and stays in it: the force is the
+    // closed form of a spring in series with the cantilever's flexibility
+    // at the support, F = K (5 C - C) / (1 + K x^3 / (3 E I)) (12 modes per
+    // plane: the modal truncation of the point-load flexibility, below
+    // 1e-3; tolerance 2e-3, measured 5e-6). The ratios over F_tur L and W_tur have a zero
+    // normaliser: summarise gives 0 for them (summary.json takes no
+    // infinity or NaN), for the support, its type and its bar.
+    let c = 10e-6;
+    let l = canonical::hwd05_cantilever().length_m();
+    let x = canonical::hwd05_cantilever().node_x_m[NODE];
+    let s = 5.0 * c / canonical::cantilever_deflection(1.0, x, l, ei());
+    let mut sup = canonical::support(NODE, canonical::bars_at_deg(&[90.0], c), ContactModel::Point);
+    sup.friction = Friction::None;
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![sup], 12, 0.05, 1);
+    case.excitation.source = ForcingSource::Turbulence {
+        lift: None,
+        drag: None,
+        static_drag_n_per_m: s,
+        max_frequency_hz: None,
+    };
+    case.solver.dt_s = Some(2e-5);
+    let r = run(&case);
+    let k = 1e6;
+    let want = k * 4.0 * c / (1.0 + k * x.powi(3) / (3.0 * ei()));
+    let sp = &r.supports[0];
+    eprintln!(
+        "F_rms {} N, closed form {want} N; {:?}",
+        sp.total.rms_impact_force_n, sp.dimensionless
+    );
+    assert_eq!(r.forcing.f_tur_n_per_m, 0.0);
+    assert_eq!(r.forcing.w_tur_w, 0.0);
+    assert_eq!(sp.total.contact_ratio, 1.0);
+    assert!((sp.total.rms_impact_force_n - want).abs() < 2e-3 * want);
+    for dim in [&sp.dimensionless, &sp.bars[0].dimensionless] {
+        assert_eq!(dim.rms_impact_force, 0.0);
+        assert_eq!(dim.normal_work_rate, 0.0);
+        assert_eq!(dim.by_type["point"].rms_impact_force, 0.0);
+        assert_eq!(dim.by_type["point"].normal_work_rate, 0.0);
+        assert_eq!(dim.contact_pressure, None);
+        assert_eq!(dim.width_over_diameter, None);
+        // the static deflection is d_rsi here: the clearance ratio is finite
+        assert!(dim.clearance > 0.0 && dim.clearance < 1.0, "{}", dim.clearance);
+    }
+}
+
+#[test]
+fn a_static_deflection_beyond_a_tenth_of_the_length_is_warned() {
+    // A static drag alone on the cantilever, its support out of reach: the
+    // beam formula's deflection at the support node x, w = s x^2 (6 L^2 -
+    // 4 L x + x^2) / (24 E I), set to 0.15 L (93 mm) and to 0.05 L. The
+    // model's small-deflection theory is warned of beyond a tenth of the
+    // tube's length: at 0.15 L, not at 0.05 L.
+    let l = canonical::hwd05_cantilever().length_m();
+    let x = canonical::hwd05_cantilever().node_x_m[NODE];
+    for (share, warns) in [(0.15, true), (0.05, false)] {
+        let s = share * l / canonical::cantilever_deflection(1.0, x, l, ei());
+        let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![far_support()], 4, 0.05, 1);
+        case.excitation.source = ForcingSource::Turbulence {
+            lift: None,
+            drag: None,
+            static_drag_n_per_m: s,
+            max_frequency_hz: None,
+        };
+        case.solver.dt_s = Some(4e-5);
+        let r = run(&case);
+        let m = &r.linear_support_inactive.mean_displacement_m[0];
+        assert!((m.z - share * l).abs() < 1e-4 * share * l, "{} vs {}", m.z, share * l);
+        let n = r
+            .warnings
+            .iter()
+            .filter(|w| w.contains("static deflection at support"))
+            .count();
+        assert_eq!(n, usize::from(warns), "{share}: {:?}", r.warnings);
+    }
+}
+
+#[test]
+fn a_lift_spectrum_alone_with_no_power_below_the_cut_off_is_warned() {
+    // Only a lift spectrum, all of it above the synthesis cut-off (a flat
+    // band at 200-300 kHz), no drag: the run has no fluctuating force
+    // (F_tur = 0), which the user asked for, and is warned of; the same
+    // with both spectra given.
+    let band = fretsim_core::case::Spectrum::FlatBand {
+        f_min_hz: 2.0e5,
+        f_max_hz: 3.0e5,
+        psd_n2_per_m2_per_hz: 1.0,
+    };
+    for drag in [None, Some(band.clone())] {
+        let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![far_support()], 4, 0.05, 1);
+        case.excitation.source = ForcingSource::Turbulence {
+            lift: Some(band.clone()),
+            drag,
+            static_drag_n_per_m: 0.0,
+            max_frequency_hz: None,
+        };
+        case.solver.dt_s = Some(4e-5);
+        let r = run(&case);
+        assert_eq!(r.forcing.f_tur_n_per_m, 0.0);
+        let n = r
+            .warnings
+            .iter()
+            .filter(|w| w.contains("the fluctuating force is zero"))
+            .count();
+        assert_eq!(n, 1, "{:?}", r.warnings);
+    }
+}

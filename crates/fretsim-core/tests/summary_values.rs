@@ -264,13 +264,24 @@ fn a_static_drag_alone_gives_zero_ratios_not_infinite_ones() {
     let want = k * 4.0 * c / (1.0 + k * x.powi(3) / (3.0 * ei()));
     let sp = &r.supports[0];
     eprintln!(
-        "F_rms {} N, closed form {want} N; {:?}",
-        sp.total.rms_impact_force_n, sp.dimensionless
+        "F_rms {} N, closed form {want} N; {:?}; stored energy change {:e} J, input {:e} W; {:?}",
+        sp.total.rms_impact_force_n,
+        sp.dimensionless,
+        r.energy.stored_energy_change_j,
+        r.energy.input_power_w,
+        r.warnings
     );
     assert_eq!(r.forcing.f_tur_n_per_m, 0.0);
     assert_eq!(r.forcing.w_tur_w, 0.0);
     assert_eq!(sp.total.contact_ratio, 1.0);
     assert!((sp.total.rms_impact_force_n - want).abs() < 2e-3 * want);
+    // held in its equilibrium, with no input, the record is stationary
+    // (the stored energy changes by round-off only, 1e-22 J measured)
+    assert!(
+        r.warnings.iter().all(|w| !w.contains("not stationary")),
+        "{:?}",
+        r.warnings
+    );
     for dim in [&sp.dimensionless, &sp.bars[0].dimensionless] {
         assert_eq!(dim.rms_impact_force, 0.0);
         assert_eq!(dim.normal_work_rate, 0.0);

@@ -176,6 +176,12 @@ fn a_well_posed_turbulence_run_warns_of_nothing() {
     let r = run(&case);
     assert!(r.forcing.f_tur_n_per_m > 0.0);
     assert!(r.supports[0].psd_peak_hz.is_some());
+    // the Welch segment: a power of two of samples near one second, at
+    // most a quarter of the 1.5 s analysed record, so more than an eighth
+    // of it (the power of two below a quarter; 1 % for the samples the
+    // decimation leaves off the end)
+    let segment_s = 1.0 / r.psd.frequency_hz[1];
+    assert!(segment_s <= 1.5 / 4.0 && segment_s > 0.99 * 1.5 / 8.0, "{segment_s} s");
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
     assert_eq!(r.solver.pressed_step_rejected, None);
 }

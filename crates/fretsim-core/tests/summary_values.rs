@@ -181,6 +181,8 @@ fn a_well_posed_turbulence_run_warns_of_nothing() {
     // of it (the power of two below a quarter; 1 % for the samples the
     // decimation leaves off the end)
     let segment_s = 1.0 / r.psd.frequency_hz[1];
+    let samples = 2 * (r.psd.frequency_hz.len() - 1); // bins 0 to Nyquist
+    assert!(samples.is_power_of_two(), "{samples} samples");
     assert!(segment_s <= 1.5 / 4.0 && segment_s > 0.99 * 1.5 / 8.0, "{segment_s} s");
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
     assert_eq!(r.solver.pressed_step_rejected, None);

@@ -441,11 +441,18 @@ pub(super) fn summarise(
                 "; supports {edge_laws:?} use edge_contact = \"hwd05\", whose switch between the edge spring and the gap stiffness is not conservative"
             )
         };
+        // (a share of the input only where there is one)
+        let share = if input_w != 0.0 {
+            format!(
+                " ({:.1} %)",
+                100.0 * nl.energy.contact_dissipated_power_w / input_w.abs()
+            )
+        } else {
+            " (no fluctuating force)".to_string()
+        };
         warnings.push(format!(
-            "passivity: the contact put energy into the tube: contact dissipated power {:.3e} W against an input power of {:.3e} W ({:.1} %){cause}",
-            nl.energy.contact_dissipated_power_w,
-            input_w,
-            100.0 * nl.energy.contact_dissipated_power_w / input_w.abs().max(f64::MIN_POSITIVE)
+            "passivity: the contact put energy into the tube: contact dissipated power {:.3e} W against an input power of {:.3e} W{share}{cause}",
+            nl.energy.contact_dissipated_power_w, input_w,
         ));
     }
     for s in &supports {

@@ -12,75 +12,16 @@
 use std::f64::consts::PI;
 
 use fretsim_core::case::{FlexuralCount, ModeSelection};
-use fretsim_core::modal::{joint_acceptances, unconstrained_modes, ModalBasis, Plane};
-use fretsim_core::tube::{dof_index, Dof, NodeConstraint, Section, Tube};
+use fretsim_core::modal::{joint_acceptances, unconstrained_modes, Plane};
+use fretsim_core::tube::{dof_index, Dof};
 
-const E: f64 = 2.0e11;
-const RHO: f64 = 8000.0;
-const OD: f64 = 0.01905;
-const WALL: f64 = 0.00109;
-const L: f64 = 1.0;
-const N_EL: usize = 40;
+mod common;
 
-/// Cantilever `cos cosh = -1`, by bisection to 1e-15.
-const CANTILEVER: [f64; 3] = [1.875_104_068_711_961, 4.694_091_132_974_174, 7.854_757_438_237_613];
+use common::beam::*;
+
 /// Pinned-guided: half of a pinned-pinned beam of length 2 L, its modes
 /// symmetric about the middle, `beta L = (2 n - 1) pi / 2`.
 const PINNED_GUIDED: [f64; 3] = [0.5 * PI, 1.5 * PI, 2.5 * PI];
-
-fn free_tube(n_el: usize) -> Tube {
-    let section = Section::circular_tube(OD, WALL);
-    let m = RHO * section.area_m2;
-    Tube::uniform(L, n_el, section, E, m)
-}
-
-fn cantilever(n_el: usize) -> Tube {
-    let mut t = free_tube(n_el);
-    t.constraints[0] = NodeConstraint::CLAMPED;
-    t
-}
-
-fn per_plane(n: usize) -> ModeSelection {
-    ModeSelection {
-        flexural: FlexuralCount::PerPlane(n),
-        axial: 0,
-        torsion: 0,
-    }
-}
-
-/// A constraint fixing only the listed DOFs.
-fn fixing(dofs: &[Dof]) -> NodeConstraint {
-    let mut c = NodeConstraint::FREE;
-    for &d in dofs {
-        c.fixed[d as usize] = true;
-    }
-    c
-}
-
-fn euler_bernoulli_hz(t: &Tube, beta_l: f64) -> f64 {
-    let ei = t.youngs_modulus_pa * t.section.second_moment_m4;
-    beta_l * beta_l / (2.0 * PI * L * L) * (ei / t.mass_per_length_kg_per_m).sqrt()
-}
-
-fn plane_freqs(b: &ModalBasis, p: Plane) -> Vec<f64> {
-    b.frequencies_hz
-        .iter()
-        .zip(&b.planes)
-        .filter(|(_, &q)| q == p)
-        .map(|(&f, _)| f)
-        .collect()
-}
-
-fn assert_beam_freqs(label: &str, t: &Tube, got: &[f64], betas: &[f64]) {
-    assert_eq!(got.len(), betas.len(), "{label}: {got:?}");
-    for (g, &bl) in got.iter().zip(betas) {
-        let want = euler_bernoulli_hz(t, bl);
-        assert!(
-            (g / want - 1.0).abs() < 1e-4,
-            "{label}: {g} Hz vs {want} Hz (beta L {bl})"
-        );
-    }
-}
 
 /// The z plane is solved on its own whenever its free DOFs are not the y
 /// plane's moved over by one, also when no pair of them is: a tube pinned

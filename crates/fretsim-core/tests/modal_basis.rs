@@ -16,77 +16,18 @@
 use std::f64::consts::PI;
 
 use fretsim_core::case::{FlexuralCount, ModeSelection};
-use fretsim_core::modal::{unconstrained_modes, ModalBasis, ModalError, Plane};
-use fretsim_core::tube::{dof_index, Dof, NodeConstraint, Section, Tube};
+use fretsim_core::modal::{unconstrained_modes, ModalError, Plane};
+use fretsim_core::tube::{dof_index, Dof, NodeConstraint, Tube};
 
-const E: f64 = 2.0e11;
-const RHO: f64 = 8000.0;
-const OD: f64 = 0.01905;
-const WALL: f64 = 0.00109;
-const L: f64 = 1.0;
-const N_EL: usize = 40;
+mod common;
 
-const CANTILEVER: [f64; 3] = [1.875_104_068_711_961, 4.694_091_132_974_174, 7.854_757_438_237_613];
+use common::beam::*;
+
 /// Clamped-pinned, and the elastic modes of pinned-free.
 const TAN_EQ_TANH: [f64; 3] = [3.926_602_312_047_919, 7.068_582_745_628_731, 10.210_176_122_813_031];
 /// Clamped-guided, and the elastic modes of guided-free.
 const TAN_EQ_MINUS_TANH: [f64; 3] = [2.365_020_372_431_352, 5.497_803_919_000_836, 8.639_379_828_699_742];
 const FREE_FREE: [f64; 2] = [4.730_040_744_862_704, 7.853_204_624_095_838];
-
-fn free_tube(n_el: usize) -> Tube {
-    let section = Section::circular_tube(OD, WALL);
-    let m = RHO * section.area_m2;
-    Tube::uniform(L, n_el, section, E, m)
-}
-
-fn cantilever(n_el: usize) -> Tube {
-    let mut t = free_tube(n_el);
-    t.constraints[0] = NodeConstraint::CLAMPED;
-    t
-}
-
-fn per_plane(n: usize) -> ModeSelection {
-    ModeSelection {
-        flexural: FlexuralCount::PerPlane(n),
-        axial: 0,
-        torsion: 0,
-    }
-}
-
-/// A constraint fixing only the listed DOFs.
-fn fixing(dofs: &[Dof]) -> NodeConstraint {
-    let mut c = NodeConstraint::FREE;
-    for &d in dofs {
-        c.fixed[d as usize] = true;
-    }
-    c
-}
-
-fn euler_bernoulli_hz(t: &Tube, beta_l: f64) -> f64 {
-    let ei = t.youngs_modulus_pa * t.section.second_moment_m4;
-    beta_l * beta_l / (2.0 * PI * L * L) * (ei / t.mass_per_length_kg_per_m).sqrt()
-}
-
-fn plane_freqs(b: &ModalBasis, p: Plane) -> Vec<f64> {
-    b.frequencies_hz
-        .iter()
-        .zip(&b.planes)
-        .filter(|(_, &q)| q == p)
-        .map(|(&f, _)| f)
-        .collect()
-}
-
-/// `got` (Hz) against the Euler-Bernoulli frequencies of `betas`, relative.
-fn assert_beam_freqs(label: &str, t: &Tube, got: &[f64], betas: &[f64]) {
-    assert_eq!(got.len(), betas.len(), "{label}: {got:?}");
-    for (g, &bl) in got.iter().zip(betas) {
-        let want = euler_bernoulli_hz(t, bl);
-        assert!(
-            (g / want - 1.0).abs() < 1e-4,
-            "{label}: {g} Hz vs {want} Hz (beta L {bl})"
-        );
-    }
-}
 
 fn is_invalid(t: &Tube) -> bool {
     matches!(

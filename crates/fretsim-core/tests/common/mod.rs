@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 #![allow(clippy::needless_range_loop)] // the modal sum indexes several arrays by mode
 
+pub mod beam;
 pub mod poly;
 
 use fretsim_core::canonical;

@@ -47,7 +47,14 @@ pub fn welch_psd(x: &[f64], dt_s: f64, segment_len: usize) -> (Vec<f64>, Vec<f64
             *a += c.norm_sqr();
         }
     }
-    // P_k = c_k |X_k|^2 dt / (sum w^2), c_k = 2 except DC and Nyquist.
+    one_sided(&acc, l, dt_s, window_power, n_seg)
+}
+
+/// The one-sided PSD per Hz `(frequencies_hz, psd)` from the sums `acc`
+/// of `|X_k|^2` over `n_seg` segments of `l` samples at `dt_s`, windowed
+/// with power `window_power = sum w^2`: `P_k = c_k |X_k|^2 dt / (sum w^2)`
+/// averaged, `c_k = 2` except at DC and Nyquist.
+fn one_sided(acc: &[f64], l: usize, dt_s: f64, window_power: f64, n_seg: usize) -> (Vec<f64>, Vec<f64>) {
     let scale = dt_s / (window_power * n_seg as f64);
     let nyquist = if l.is_multiple_of(2) { Some(l / 2) } else { None };
     let psd: Vec<f64> = acc
@@ -155,22 +162,8 @@ impl WelchAccumulator {
         if self.fft.is_none() || self.n_seg == 0 {
             return (Vec::new(), Vec::new());
         }
-        let l = self.l;
         let window_power: f64 = self.window.iter().map(|w| w * w).sum();
-        let scale = self.dt_s / (window_power * self.n_seg as f64);
-        let nyquist = if l.is_multiple_of(2) { Some(l / 2) } else { None };
-        let psd: Vec<f64> = self
-            .acc
-            .iter()
-            .enumerate()
-            .map(|(k, &a)| {
-                let c = if k == 0 || Some(k) == nyquist { 1.0 } else { 2.0 };
-                c * a * scale
-            })
-            .collect();
-        let df = 1.0 / (l as f64 * self.dt_s);
-        let freqs: Vec<f64> = (0..psd.len()).map(|k| k as f64 * df).collect();
-        (freqs, psd)
+        one_sided(&self.acc, self.l, self.dt_s, window_power, self.n_seg)
     }
 }
 

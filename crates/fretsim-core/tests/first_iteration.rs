@@ -40,12 +40,17 @@ fn pressed_mass(friction: Friction, alpha: f64, rho: f64, load: impl Fn(f64) -> 
 
 /// [`pressed_mass`] on the support `stop`.
 fn pressed_on(stop: SupportContact, rho: f64, load: impl Fn(f64) -> [f64; 2], steps: usize) -> Record {
+    pressed_on_at(stop, rho, load, steps, [FN / K, 0.0])
+}
+
+/// [`pressed_on`] from the modal displacements `q0` (m: `u_y`, `u_z`).
+fn pressed_on_at(stop: SupportContact, rho: f64, load: impl Fn(f64) -> [f64; 2], steps: usize, q0: [f64; 2]) -> Record {
     let dt = dt_for(rho);
     let mut supports: Vec<SupportContact> = vec![stop];
     let mut loose = Integrator::new(rigid_mass_on_a_stop(), dt, EPS_F, 100, &mut supports);
     let mut tight_supports = supports.clone();
     let mut tight = Integrator::new(rigid_mass_on_a_stop(), dt, 1e-13, 200, &mut tight_supports);
-    let mut st: State = loose.initial_state(vec![FN / K, 0.0], vec![0.0, 0.0], &load(0.0), &mut supports);
+    let mut st: State = loose.initial_state(q0.to_vec(), vec![0.0, 0.0], &load(0.0), &mut supports);
     let mut worst = 0.0f64;
     let mut single = 0;
     for k in 1..=steps {
@@ -196,6 +201,72 @@ fn a_second_stop_engaging_keeps_the_accepted_force_within_the_tolerance() {
         assert!(r.worst <= 1.0, "rho {rho}, {behind}: error {} eps_F", r.worst);
         if rho <= 0.02 {
             assert!(share > 0.15, "rho {rho}, {behind}: {share}");
+        }
+    }
+}
+
+/// The mass pressed into a V (two bars, normals at 30 and 150 deg from +y
+/// toward +z, K = 1e7 N/m each, no clearance) by a static 10 N along +z
+/// with a 50 % modulation at 100 Hz, and pulled along y at 30 Hz by up to
+/// 0.2 of the press, with force-balance friction (mu = 0.1): each bar
+/// carries the press and sticks or slides on its own, and a sliding force
+/// turns with its velocity. The step's map is no longer close to affine
+/// and the estimate `rho / (1 - rho) |F(f_k) - f_k|` is not a bound:
+/// accepted forces reach 2.1 eps_F off the fixed point (measured: 0.41-0.98
+/// eps_F without the pull or with rho = 0.01, up to 2.09 eps_F at rho = 0.05;
+/// nearly all at the second evaluation, with the same sticking and sliding
+/// contacts as the fixed point). A factor of 2 or 3 on the estimate from
+/// the second evaluation on does not remove them (largest 2.05 and 1.75
+/// eps_F); docs/theory.md §4 gives what they do to the statistics. This
+/// pins the measured accuracy: within 2.5 eps_F, and a quarter of the
+/// steps or more after one evaluation where the contraction is fast.
+#[test]
+fn stick_slip_in_a_v_keeps_the_accepted_force_within_two_and_a_half_tolerances() {
+    let fbfm = Friction::ForceBalance {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        v0_m_per_s: 1e-4,
+    };
+    let v_support = || {
+        let bar = |deg: f64| Bar {
+            normal_angle_rad: deg.to_radians(),
+            clearance_m: 0.0,
+        };
+        let v = Support {
+            name: "v".into(),
+            contact_stiffness_n_per_m: K,
+            damping_alpha_s_per_m: 0.0,
+            friction: fbfm,
+            ..support(
+                0,
+                SupportGeometry::Bars(vec![bar(30.0), bar(150.0)]),
+                ContactModel::Point,
+            )
+        };
+        SupportContact::new(&single_node(), &v)
+    };
+    // at rest in the V under the static press: each bar compressed by
+    // FN / K (its normal force FN, whose z components add up to the press)
+    let q0 = [0.0, FN / K];
+    for pull in [0.0, 0.05, 0.1, 0.2] {
+        for rho in [0.01, 0.02, 0.05] {
+            let load = move |t: f64| {
+                let w = 2.0 * std::f64::consts::PI;
+                [
+                    pull * FN * (w * 30.0 * t).sin(),
+                    FN * (1.0 + 0.5 * (w * 100.0 * t).sin()),
+                ]
+            };
+            let r = pressed_on_at(v_support(), rho, load, 3000, q0);
+            let share = r.single as f64 / r.steps as f64;
+            eprintln!(
+                "pull {pull} FN, rho {rho}: largest error {:.3} eps_F, {share:.3} after one evaluation",
+                r.worst
+            );
+            assert!(r.worst <= 2.5, "pull {pull}, rho {rho}: error {} eps_F", r.worst);
+            if rho <= 0.02 {
+                assert!(share > 0.25, "pull {pull}, rho {rho}: {share}");
+            }
         }
     }
 }

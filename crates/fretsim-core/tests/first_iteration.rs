@@ -212,16 +212,17 @@ fn a_second_stop_engaging_keeps_the_accepted_force_within_the_tolerance() {
 /// carries the press and sticks or slides on its own, and a sliding force
 /// turns with its velocity. The step's map is no longer close to affine
 /// and the estimate `rho / (1 - rho) |F(f_k) - f_k|` is not a bound:
-/// accepted forces reach 2.1 eps_F off the fixed point (measured: 0.41-0.98
-/// eps_F without the pull or with rho = 0.01, up to 2.09 eps_F at rho = 0.05;
-/// nearly all at the second evaluation, with the same sticking and sliding
-/// contacts as the fixed point). A factor of 2 or 3 on the estimate from
-/// the second evaluation on does not remove them (largest 2.05 and 1.75
-/// eps_F); docs/theory.md §4 gives what they do to the statistics. This
-/// pins the measured accuracy: within 2.5 eps_F, and a quarter of the
-/// steps or more after one evaluation where the contraction is fast.
+/// accepted forces reach 2.4 eps_F off the fixed point (measured: 0.31-0.96
+/// eps_F without the pull or with rho = 0.01, 0.89-1.11 with it at
+/// rho = 0.02, 1.86-2.39 at rho = 0.05; nearly all at the second
+/// evaluation, with the same sticking and sliding contacts as the fixed
+/// point). A factor of 2 or 3 on the estimate from the second evaluation
+/// on does not remove them (largest 1.64 and 1.68 eps_F); docs/theory.md
+/// §4 gives what they do to the statistics. This pins the measured
+/// accuracy: within 3 eps_F, and a quarter of the steps or more after one
+/// evaluation where the contraction is fast.
 #[test]
-fn stick_slip_in_a_v_keeps_the_accepted_force_within_two_and_a_half_tolerances() {
+fn stick_slip_in_a_v_keeps_the_accepted_force_within_three_tolerances() {
     let fbfm = Friction::ForceBalance {
         mu_static: 0.1,
         mu_dynamic: 0.1,
@@ -245,9 +246,10 @@ fn stick_slip_in_a_v_keeps_the_accepted_force_within_two_and_a_half_tolerances()
         };
         SupportContact::new(&single_node(), &v)
     };
-    // at rest in the V under the static press: each bar compressed by
-    // FN / K (its normal force FN, whose z components add up to the press)
-    let q0 = [0.0, FN / K];
+    // at rest in the V under the static press: u_z = 2 FN / K compresses
+    // each bar by n_z u_z = FN / K (normal force FN, whose z components
+    // FN / 2 add up to the press)
+    let q0 = [0.0, 2.0 * FN / K];
     for pull in [0.0, 0.05, 0.1, 0.2] {
         for rho in [0.01, 0.02, 0.05] {
             let load = move |t: f64| {
@@ -263,7 +265,7 @@ fn stick_slip_in_a_v_keeps_the_accepted_force_within_two_and_a_half_tolerances()
                 "pull {pull} FN, rho {rho}: largest error {:.3} eps_F, {share:.3} after one evaluation",
                 r.worst
             );
-            assert!(r.worst <= 2.5, "pull {pull}, rho {rho}: error {} eps_F", r.worst);
+            assert!(r.worst <= 3.0, "pull {pull}, rho {rho}: error {} eps_F", r.worst);
             if rho <= 0.02 {
                 assert!(share > 0.25, "pull {pull}, rho {rho}: {share}");
             }

@@ -211,18 +211,20 @@ fn a_second_stop_engaging_keeps_the_accepted_force_within_the_tolerance() {
 /// 0.2 of the press, with force-balance friction (mu = 0.1): each bar
 /// carries the press and sticks or slides on its own, and a sliding force
 /// turns with its velocity. The step's map is no longer close to affine
-/// and the estimate `rho / (1 - rho) |F(f_k) - f_k|` is not a bound:
-/// accepted forces reach 2.4 eps_F off the fixed point (measured: 0.31-0.96
-/// eps_F without the pull or with rho = 0.01, 0.89-1.11 with it at
-/// rho = 0.02, 1.86-2.39 at rho = 0.05; nearly all at the second
-/// evaluation, with the same sticking and sliding contacts as the fixed
-/// point). A factor of 2 or 3 on the estimate from the second evaluation
-/// on does not remove them (largest 1.64 and 1.68 eps_F); docs/theory.md
-/// §4 gives what they do to the statistics. This pins the measured
-/// accuracy: within 3 eps_F, and a quarter of the steps or more after one
-/// evaluation where the contraction is fast.
+/// and the estimate `rho / (1 - rho) |F(f_k) - f_k|` is not a bound.
+/// Measured: 0.31-0.99 eps_F off the fixed point in every case but the
+/// strongest pull at the slowest contraction (0.2 FN, rho = 0.05: 2.26,
+/// at the second evaluation, with the same sticking and sliding contacts
+/// as the fixed point). With the floor of the second evaluation's
+/// estimate the last ratio measured alone, which may be a ratio of the
+/// second residual to the first (an underestimate), the pulls of 0.05 and
+/// 0.1 FN at rho = 0.05 reached 1.86 and 2.39 eps_F; a factor of 2 or 3 on
+/// that estimate left 1.64 and 1.68. docs/theory.md §4 gives what this
+/// does to the statistics. Pinned: within 1.5 eps_F up to a pull of 0.1
+/// FN, within 3 eps_F at 0.2 FN, and a quarter of the steps or more
+/// after one evaluation where the contraction is fast.
 #[test]
-fn stick_slip_in_a_v_keeps_the_accepted_force_within_three_tolerances() {
+fn stick_slip_in_a_v_keeps_the_accepted_force_close_to_the_tolerance() {
     let fbfm = Friction::ForceBalance {
         mu_static: 0.1,
         mu_dynamic: 0.1,
@@ -265,7 +267,8 @@ fn stick_slip_in_a_v_keeps_the_accepted_force_within_three_tolerances() {
                 "pull {pull} FN, rho {rho}: largest error {:.3} eps_F, {share:.3} after one evaluation",
                 r.worst
             );
-            assert!(r.worst <= 3.0, "pull {pull}, rho {rho}: error {} eps_F", r.worst);
+            let limit = if pull <= 0.1 { 1.5 } else { 3.0 };
+            assert!(r.worst <= limit, "pull {pull}, rho {rho}: error {} eps_F", r.worst);
             if rho <= 0.02 {
                 assert!(share > 0.25, "pull {pull}, rho {rho}: {share}");
             }

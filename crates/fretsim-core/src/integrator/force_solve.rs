@@ -60,8 +60,9 @@ pub(super) struct PseudoForce<'a> {
     /// Converge on the motion `G f` instead of the force `f`
     /// ([`Integrator::indeterminate_forces`]).
     pub(super) motion_test: bool,
-    /// Contraction factor of the fixed-point iteration last measured (in
-    /// an earlier step; 1 before any), the floor of this step's estimate.
+    /// Contraction factor of the fixed-point iteration measured in earlier
+    /// steps ([`Contractions::floor`]; 1 before any), the floor of this
+    /// step's estimate.
     pub(super) contraction: f64,
     /// Contraction factor of the first iteration's estimate
     /// ([`Contractions::first_estimate`]; infinite: none).
@@ -102,8 +103,8 @@ pub(super) const ESTIMATE_MAX_CONTRACTION: f64 = 0.2;
 
 /// Whether the fixed-point iterate `F(f_k)` meets the force tolerance:
 /// `dn = |F(f_k) - f_k|^2`, `fnrm = |F(f_k)|^2`, `d_prev` the `dn` of the
-/// iteration before (infinite at the first), `floor` the contraction of an
-/// earlier step. Either the change itself is within `eps_F` (Sect. 2.3), or
+/// iteration before (infinite at the first), `floor` the contraction of
+/// earlier steps ([`Contractions::floor`]). Either the change itself is within `eps_F` (Sect. 2.3), or
 /// the error bound of a contraction with factor `rho`,
 /// `|F(f_k) - f*| <= rho / (1 - rho) |F(f_k) - f_k|`, is: `rho` the larger
 /// of the measured ratio `|F(f_k) - f_k| / |f_k - f_k-1|` and the earlier
@@ -156,8 +157,8 @@ pub(super) struct Contractions {
     recent: [f64; CONTRACTION_WINDOW],
     filled: usize,
     next: usize,
-    /// The factor last measured, at any iteration (1 before any): the
-    /// floor of a measured estimate.
+    /// The factor last measured, at any iteration (1 before any), part of
+    /// the floor of a measured estimate ([`Contractions::floor`]).
     last: f64,
     /// Steps since the last measurement of the window.
     unmeasured: u32,
@@ -195,9 +196,21 @@ impl Default for Contractions {
 }
 
 impl Contractions {
-    /// The floor of a measured estimate: the factor last measured.
+    /// The floor of a measured estimate: the factor last measured, and at
+    /// least the largest of the window; 1 (no estimate) while the window
+    /// holds none. (The factor last measured may be a step's ratio of its
+    /// second residual to its first, which underestimates the slowest
+    /// direction, see above: with it alone as the floor, forces accepted
+    /// at the second evaluation came up to 2.4 eps_F off the fixed point
+    /// with stick-slip in a V where the window's floor keeps two of the
+    /// three pulls within 0.99, tests/first_iteration.rs, and up to 2.97
+    /// eps_F in the first steps of the paper's pressed lattice, at the
+    /// same evaluations per step, docs/theory.md §4.)
     pub(super) fn floor(&self) -> f64 {
-        self.last
+        if self.filled == 0 {
+            return 1.0;
+        }
+        self.recent[..self.filled].iter().fold(self.last, |m, &r| m.max(r))
     }
 
     /// The next contact step must measure the window's factor (take a

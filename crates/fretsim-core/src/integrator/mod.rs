@@ -835,27 +835,38 @@ mod tests {
     /// measured late ratios (third residual to second, or later), offered
     /// only once eight were measured and until eight steps in a row
     /// measure none (then the next step must measure); the floor of a
-    /// measured estimate is the last ratio of any step, late or not.
+    /// measured estimate is the last ratio of any step, late or not, but
+    /// never below the largest of the window, and 1 while the window is
+    /// empty.
     #[test]
     fn the_first_iteration_factor_is_the_largest_recent_one_while_recent() {
         let mut c = Contractions::default();
         assert_eq!(c.floor(), 1.0);
         assert_eq!(c.first_estimate(), f64::INFINITY);
         assert!(c.needs_measurement());
+        // steps of two iterations before any late ratio: no floor yet
+        c.record(0.003, f64::NAN);
+        assert_eq!(c.floor(), 1.0);
         let factors = [0.01, 0.02, 0.005, 0.04, 0.01, 0.02, 0.03];
+        let mut largest = 0.0f64;
         for &r in &factors {
             c.record(r, r);
+            largest = largest.max(r);
             assert_eq!(c.first_estimate(), f64::INFINITY, "after {r}");
             assert!(c.needs_measurement());
-            assert_eq!(c.floor(), r);
+            assert_eq!(c.floor(), largest, "after {r}");
         }
         c.record(0.015, 0.015);
         assert!(!c.needs_measurement());
         assert_eq!(c.first_estimate(), 0.04);
-        assert_eq!(c.floor(), 0.015);
-        // a step of two iterations: the floor, not the window
+        assert_eq!(c.floor(), 0.04);
+        // a step of two iterations: its ratio does not lower the floor
+        // below the window, a larger one raises it
         c.record(0.001, f64::NAN);
-        assert_eq!(c.floor(), 0.001);
+        assert_eq!(c.floor(), 0.04);
+        assert_eq!(c.first_estimate(), 0.04);
+        c.record(0.06, f64::NAN);
+        assert_eq!(c.floor(), 0.06);
         assert_eq!(c.first_estimate(), 0.04);
         // the 0.04 leaves the window after eight more
         for _ in 0..4 {
@@ -954,12 +965,11 @@ mod tests {
         let i = b.slot(7);
         assert_eq!(b.at(i).first_estimate(), f64::INFINITY);
         // more configurations than slots: the least recently seen goes
-        // (the floor, the last factor recorded, tells a kept set from a
-        // new one)
+        // (the floor, the factor recorded, tells a kept set from a new one)
         let mut b = ByConfiguration::default();
         for key in 0..CONFIGURATIONS as u64 {
             let i = b.slot(key);
-            b.record(i, 0.02, f64::NAN);
+            b.record(i, 0.02, 0.02);
         }
         let i = b.slot(0);
         assert_eq!(b.at(i).floor(), 0.02);

@@ -222,6 +222,79 @@ fn contact_and_friction_are_passive_in_the_pressed_lattice() {
     }
 }
 
+/// The largest friction force relative to the normal force of a support's
+/// slots over a run's steps.
+struct FrictionWatch {
+    largest: f64,
+    steps: u64,
+}
+
+impl simulation::Observer for FrictionWatch {
+    fn on_output(&mut self, view: &simulation::StepView<'_>) {
+        self.steps += 1;
+        for o in view.supports[0].outputs() {
+            if o.normal_n > 0.0 {
+                let f = o.friction_n[0].hypot(o.friction_n[1]);
+                self.largest = self.largest.max(f / o.normal_n);
+            }
+        }
+    }
+}
+
+/// The pressed lattice with its static drag alone (no fluctuating force):
+/// the tube starts seated at rest on the bars (the equilibrium of its
+/// normal forces) and nothing moves it, so force-balance friction has
+/// nothing to oppose. Its force must stay far below its capacity at every
+/// step (measured: 3.7e-4 of the normal force, 0.4 % of the capacity, at
+/// the paper's step; 4e-7 at the accuracy rule's over 2 s), and the
+/// contact must neither take nor give energy: no passivity warning, and a
+/// contact power within eps_F of the contact springs' energy per record.
+/// With the first state's contact evaluated from a zero force before it,
+/// the normal forces' jump from zero gave the friction its capacity,
+/// `mu F_n` (ratio 0.1), from the first step on; sticking, it kept it, and
+/// at eps_F = 1e-4 later flipped to a sticking force 20 % lower: -3.3e-10
+/// W of contact power with no input over a 2 s run, a passivity warning.
+#[test]
+fn a_tube_seated_by_the_static_drag_alone_keeps_no_friction() {
+    let fbfm = Friction::ForceBalance {
+        mu_static: 0.1,
+        mu_dynamic: 0.1,
+        v0_m_per_s: 1e-4,
+    };
+    let mut case = pressed_lattice(fbfm, 2.43e-6, 1);
+    if let ForcingSource::Turbulence { lift, drag, .. } = &mut case.excitation.source {
+        *lift = None;
+        *drag = None;
+    }
+    case.solver.output_stride = 1;
+    let mut watch = FrictionWatch { largest: 0.0, steps: 0 };
+    let r = simulation::run(&case, RunOptions::default(), &mut watch).unwrap_or_else(|e| panic!("{e}"));
+    let e = &r.energy;
+    let s = &r.supports[0];
+    eprintln!(
+        "largest friction / normal force {:.3e} over {} steps; contact dissipated {:.3e} W, friction {:.3e} W, F_n {:.4} N; {:?}",
+        watch.largest, watch.steps, e.contact_dissipated_power_w, s.total.friction_power_w, s.total.rms_impact_force_n, r.warnings
+    );
+    assert_eq!(e.input_power_w, 0.0);
+    assert!(watch.steps > 1000);
+    assert_eq!(s.total.contact_ratio, 1.0, "the drag seats the tube on the bars");
+    assert!(watch.largest < 1e-2, "friction {} of the normal force", watch.largest);
+    // the contact springs hold about U = F_n^2 / (2 K_g w) = 1.3e-8 J at
+    // either end of the record; the contact power is their difference and
+    // the work, each accurate to eps_F: within eps_F 2 U / T (5.2e-14 W at
+    // eps_F = 1e-6 over the 0.5 s record; measured -3.2e-14 W, and
+    // -3.3e-10 W of a 2 s record at 1e-4 with the friction at capacity)
+    let u_springs = s.total.rms_impact_force_n.powi(2) / (2.0 * KG * W);
+    let record_s = case.solver.duration_s - case.solver.transient_s;
+    let bound = case.solver.tolerance * 2.0 * u_springs / record_s;
+    assert!(
+        e.contact_dissipated_power_w.abs() < bound,
+        "contact power {:e} W, bound {bound:e} W",
+        e.contact_dissipated_power_w
+    );
+    assert!(r.warnings.iter().all(|w| !w.contains("passivity")), "{:?}", r.warnings);
+}
+
 /// Few modes. The 15 mm support spans the PCN and its two neighbours
 /// (elements of 20.6 mm), so its contact DOFs hold 6 bending DOFs per
 /// plane (3 displacements, 3 slopes). With fewer modes per plane the

@@ -398,16 +398,19 @@ impl Integrator {
         };
         reconstruct(&self.bands, chunks(&st.q), &mut st.u_c);
         reconstruct(&self.bands, chunks(&st.qd), &mut st.v_c);
-        let zero = vec![0.0; nc];
         for (k, s) in supports.iter_mut().enumerate() {
             let (a, b) = (self.offsets[k], self.offsets[k + 1]);
-            s.evaluate(
-                &st.u_c[a..b],
-                &st.v_c[a..b],
-                &zero[a..b],
-                2.0 / self.dt,
-                &mut st.f_c[a..b],
-            );
+            // the normal forces first, as the force before the state: the
+            // state already carries them, so a force-balance contact's
+            // programme sees no change of force in it and its friction
+            // opposes the state's own velocity only. (With a zero force
+            // before, the normal forces' jump from zero moved the contact
+            // DOFs by (2/dt) G f_n in the programme: a tube at rest in the V
+            // of a lattice started with its friction at capacity against a
+            // motion it never had, and kept it while sticking.)
+            s.evaluate_normal(&st.u_c[a..b], &st.v_c[a..b], &mut st.f_c[a..b]);
+            let before = st.f_c[a..b].to_vec();
+            s.evaluate(&st.u_c[a..b], &st.v_c[a..b], &before, 2.0 / self.dt, &mut st.f_c[a..b]);
             s.commit(&st.u_c[a..b]);
         }
         for &c in &self.inactive {

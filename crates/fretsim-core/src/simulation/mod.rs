@@ -163,6 +163,12 @@ pub(super) struct NonlinearOutcome {
     indeterminate_forces: bool,
     stats: IterationStats,
     energy: EnergySummary,
+    /// The scale of the contact's energy terms over the analysed record,
+    /// `|W_c| + U_start + U_end` (J): the contact work and the springs'
+    /// stored energy at the record's ends, which the contact dissipation
+    /// is the difference of (the floor of the passivity check where the
+    /// input is zero).
+    contact_energy_scale_j: f64,
 }
 
 fn nonlinear_run(
@@ -311,7 +317,8 @@ fn nonlinear_run(
     let t = (analysed.max(1)) as f64 * prep.dt_s;
     let en = integ.energy;
     let d_mech = integ.mechanical_energy(&st) - e_start;
-    let d_springs = contact_energy(&supports) - u_start;
+    let u_end = contact_energy(&supports);
+    let d_springs = u_end - u_start;
     // contact work = -(change of contact spring energy + contact dissipation)
     let contact_diss = -en.contact_work_j - d_springs;
     let dissipated = en.modal_damping_j + contact_diss;
@@ -338,6 +345,7 @@ fn nonlinear_run(
         indeterminate_forces: integ.indeterminate_forces(),
         stats: integ.stats,
         energy,
+        contact_energy_scale_j: en.contact_work_j.abs() + u_start.abs() + u_end.abs(),
     })
 }
 

@@ -417,8 +417,14 @@ pub(super) fn summarise(
         ));
     }
     // passivity: contact and friction can only take energy out of the tube
+    // (beyond 1 % of the input, or, where that is smaller, beyond what the
+    // force tolerance leaves of the contact's energy terms over the record:
+    // with no fluctuating force the contact dissipation is a difference of
+    // stored energies and work that are accurate to eps_F, and round-off of
+    // either sign)
     let input_w = nl.energy.input_power_w;
-    let floor = 0.01 * input_w.abs();
+    let record_s = (prep.n_steps - prep.first_analysed_step).max(1) as f64 * prep.dt_s;
+    let floor = (0.01 * input_w.abs()).max(case.solver.tolerance * nl.contact_energy_scale_j / record_s);
     if nl.energy.contact_dissipated_power_w < -floor {
         let edge_laws: Vec<&str> = case
             .supports

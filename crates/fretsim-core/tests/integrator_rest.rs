@@ -85,7 +85,9 @@ fn the_step_energy_terms_are_the_trapezoidal_work_of_each_force() {
         input += w_in;
         damping += w_damp;
         contact += w_contact;
-        let scale = w_in.abs() + w_damp.abs() + w_contact.abs() + 1e-30;
+        // the size of the terms of E, whose round-off the difference carries
+        let terms = |st: &State| 0.5 * st.qd[0] * st.qd[0] + 0.5 * (omega * st.q[0]).powi(2) + (g * l0 * st.q[0]).abs();
+        let scale = terms(&before) + terms(&st);
         let residual = integ.mechanical_energy(&st) - e0 - (w_in - w_damp + w_contact);
         worst_identity = worst_identity.max(residual.abs() / scale);
         if before.f_c.iter().chain(&st.f_c).all(|&x| x == 0.0) {
@@ -121,11 +123,11 @@ fn the_step_energy_terms_are_the_trapezoidal_work_of_each_force() {
         integ.energy.contact_work_j
     );
     // the identity is exact in exact arithmetic (whatever force the solve
-    // accepted): round-off of the energy difference, measured 1e-9 of a
-    // step's terms at most
+    // accepted): what remains is the round-off of the energy difference, a
+    // few ulps of the terms of E
     assert!(
-        worst_identity < 1e-6,
-        "energy identity off by {worst_identity:e} of a step's work"
+        worst_identity < 1e-13,
+        "energy identity off by {worst_identity:e} of the terms of E"
     );
 }
 
@@ -337,31 +339,55 @@ fn an_unmeetable_tolerance_counts_the_unconverged_steps_and_reports_the_first() 
     );
 }
 
-/// The initial state's force with force-balance friction: the mass of
-/// [`rigid_mass_on_a_stop`] pressed 1 um into the stop (K = 1e7 N/m, 10 N)
-/// and sliding along it at `v` below the capacity: the friction force is
-/// the one that stops the contact point within a step, `(2/dt) G f + v =
-/// 0` with `G = dt^2 / 4m`, i.e. `f = -2 m v / dt` (0.2 N at 1e-5 m/s and
-/// dt = 1e-4 s, below `mu_s F_n` = 3 N); the normal force `-K d`.
+/// The initial state's force with force-balance friction, on two masses
+/// of 1 and 4 kg, each free in y and z (two rigid-body modes of shapes
+/// `1 / sqrt(m)`) on its own stop (K = 1e7 N/m), pressed 1 um into it
+/// (10 N) and sliding along it at `v` below the capacity: the friction
+/// force is the one that stops the contact point within a step, `(2/dt) G
+/// f + v = 0` with the mass's own `G = dt^2 / 4m`, i.e. `f = -2 m v / dt`
+/// (0.2 N and 1.6 N at 1e-5 and -2e-5 m/s, dt = 1e-4 s, below `mu_s F_n`
+/// = 3 N); the normal forces `-K d`. Each stop's flexibility block is its
+/// own mass's.
 #[test]
-fn the_initial_force_balance_friction_stops_the_contact_in_one_step() {
-    let (m, k, d, dt): (f64, f64, f64, f64) = (1.0, 1e7, 1e-6, 1e-4);
+fn the_initial_force_balance_friction_stops_each_contact_in_one_step() {
+    let (k, d, dt): (f64, f64, f64) = (1e7, 1e-6, 1e-4);
+    let masses = [1.0f64, 4.0];
+    let velocities = [1e-5, -2e-5];
     let fbfm = Friction::ForceBalance {
         mu_static: 0.3,
         mu_dynamic: 0.25,
         v0_m_per_s: 1e-3,
     };
-    for v in [1e-5, -4e-5] {
-        let mut supports = vec![single_node_stop(0.0, k, 0.0, fbfm)];
-        let mut integ = Integrator::new(rigid_mass_on_a_stop(), dt, 1e-8, 100, &mut supports);
-        let st = integ.initial_state(vec![d, 0.0], vec![0.0, v], &[k * d, 0.0], &mut supports);
-        let expected = -2.0 * m * v / dt;
-        eprintln!("v {v:e}: friction {:e} N (closed form {expected:e})", st.f_c[UZ]);
-        assert!((st.f_c[UY] + k * d).abs() <= 1e-12 * k * d, "normal {}", st.f_c[UY]);
+    // modes 2s and 2s + 1 move uy and uz of stop s
+    let mut shapes = vec![0.0; 12 * 4];
+    for (s, m) in masses.iter().enumerate() {
+        shapes[(6 * s + UY) * 4 + 2 * s] = 1.0 / m.sqrt();
+        shapes[(6 * s + UZ) * 4 + 2 * s + 1] = 1.0 / m.sqrt();
+    }
+    let sys = ModalSystem {
+        omega: vec![0.0; 4],
+        zeta: vec![0.0; 4],
+        contact_shapes: shapes,
+        n_contact_dofs: 12,
+        load_patterns: vec![],
+    };
+    let mut supports = vec![single_node_stop(0.0, k, 0.0, fbfm), single_node_stop(0.0, k, 0.0, fbfm)];
+    let mut integ = Integrator::new(sys, dt, 1e-8, 100, &mut supports);
+    let q0: Vec<f64> = masses.iter().flat_map(|m| [d * m.sqrt(), 0.0]).collect();
+    let qd0: Vec<f64> = masses
+        .iter()
+        .zip(&velocities)
+        .flat_map(|(m, v)| [0.0, v * m.sqrt()])
+        .collect();
+    let st = integ.initial_state(q0, qd0, &[], &mut supports);
+    for s in 0..2 {
+        let expected = -2.0 * masses[s] * velocities[s] / dt;
+        let (fy, fz) = (st.f_c[6 * s + UY], st.f_c[6 * s + UZ]);
+        eprintln!("stop {s}: friction {fz:e} N (closed form {expected:e})");
+        assert!((fy + k * d).abs() <= 1e-12 * k * d, "stop {s}: normal {fy}");
         assert!(
-            (st.f_c[UZ] - expected).abs() <= 1e-9 * expected.abs(),
-            "friction {} vs {expected}",
-            st.f_c[UZ]
+            (fz - expected).abs() <= 1e-9 * expected.abs(),
+            "stop {s}: friction {fz} vs {expected}"
         );
     }
 }

@@ -347,7 +347,11 @@ fn an_unmeetable_tolerance_counts_the_unconverged_steps_and_reports_the_first() 
 /// f + v = 0` with the mass's own `G = dt^2 / 4m`, i.e. `f = -2 m v / dt`
 /// (0.2 N and 1.6 N at 1e-5 and -2e-5 m/s, dt = 1e-4 s, below `mu_s F_n`
 /// = 3 N); the normal forces `-K d`. Each stop's flexibility block is its
-/// own mass's.
+/// own mass's. A third stop on the 4 kg mass, 1 m away and never touched,
+/// makes the contact DOFs as a whole rank-deficient (its rows are the
+/// second stop's), while each stop's own are not: the stops' blocks are
+/// not singular, and their sticking forces exact (a block flagged singular
+/// would be solved with `A + 1e-6 max A_ii`, 1e-6 off).
 #[test]
 fn the_initial_force_balance_friction_stops_each_contact_in_one_step() {
     let (k, d, dt): (f64, f64, f64) = (1e7, 1e-6, 1e-4);
@@ -358,20 +362,26 @@ fn the_initial_force_balance_friction_stops_each_contact_in_one_step() {
         mu_dynamic: 0.25,
         v0_m_per_s: 1e-3,
     };
-    // modes 2s and 2s + 1 move uy and uz of stop s
-    let mut shapes = vec![0.0; 12 * 4];
-    for (s, m) in masses.iter().enumerate() {
-        shapes[(6 * s + UY) * 4 + 2 * s] = 1.0 / m.sqrt();
-        shapes[(6 * s + UZ) * 4 + 2 * s + 1] = 1.0 / m.sqrt();
+    // modes 2s and 2s + 1 move uy and uz of the stops on mass s: stop 0
+    // on mass 0, stops 1 and 2 on mass 1
+    let mut shapes = vec![0.0; 18 * 4];
+    for (stop, s) in [0, 1, 1].into_iter().enumerate() {
+        let m: f64 = masses[s];
+        shapes[(6 * stop + UY) * 4 + 2 * s] = 1.0 / m.sqrt();
+        shapes[(6 * stop + UZ) * 4 + 2 * s + 1] = 1.0 / m.sqrt();
     }
     let sys = ModalSystem {
         omega: vec![0.0; 4],
         zeta: vec![0.0; 4],
         contact_shapes: shapes,
-        n_contact_dofs: 12,
+        n_contact_dofs: 18,
         load_patterns: vec![],
     };
-    let mut supports = vec![single_node_stop(0.0, k, 0.0, fbfm), single_node_stop(0.0, k, 0.0, fbfm)];
+    let mut supports = vec![
+        single_node_stop(0.0, k, 0.0, fbfm),
+        single_node_stop(0.0, k, 0.0, fbfm),
+        single_node_stop(1.0, k, 0.0, fbfm),
+    ];
     let mut integ = Integrator::new(sys, dt, 1e-8, 100, &mut supports);
     let q0: Vec<f64> = masses.iter().flat_map(|m| [d * m.sqrt(), 0.0]).collect();
     let qd0: Vec<f64> = masses
@@ -390,6 +400,7 @@ fn the_initial_force_balance_friction_stops_each_contact_in_one_step() {
             "stop {s}: friction {fz} vs {expected}"
         );
     }
+    assert!(st.f_c[12..].iter().all(|&x| x == 0.0), "the third stop is clear");
 }
 
 /// A tube node of 19 mm diameter on a point bar at 35 deg (K = 1e7 N/m,

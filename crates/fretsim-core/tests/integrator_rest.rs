@@ -12,7 +12,7 @@
 use fretsim_core::canonical::{bars_at_deg, rigid_mass_on_a_stop, single_node, single_node_stop, support};
 use fretsim_core::case::{ContactModel, Friction, Support};
 use fretsim_core::contact::SupportContact;
-use fretsim_core::integrator::{Integrator, IterationStats, ModalSystem, State};
+use fretsim_core::integrator::{Integrator, IterationStats, LinearModal, ModalSystem, State};
 use std::f64::consts::PI;
 
 /// Contact DOF of the stop's normal (uy of ux, uy, uz, rx, sy, sz).
@@ -517,4 +517,77 @@ fn a_node_leaving_a_contact_that_loads_every_dof_flies_free() {
             "step {i}: normal displacement {gap} vs {expected}"
         );
     }
+}
+
+/// The step flexibility `G = phi_c diag(1 / k_hat) phi_c^T` against
+/// Newmark's closed form for one mode: `k_hat = m (omega^2 + 2 zeta omega
+/// (2/dt) + 4/dt^2)` on the physical DOF of a mode of modal mass `m` (the
+/// 0.2 kg, 30 Hz, 2 % mode of the energy test, two stops at its node, so
+/// every uy-uy entry of both stops is `1 / k_hat` and the rest zero), and
+/// the time step given.
+#[test]
+fn the_step_flexibility_is_newmarks_for_each_mode() {
+    let (m, omega, zeta, dt): (f64, f64, f64, f64) = (0.2, 2.0 * PI * 30.0, 0.02, 1e-4);
+    let mut supports = vec![
+        single_node_stop(20e-6, 1e6, 0.0, Friction::None),
+        single_node_stop(1.0, 1e6, 0.0, Friction::None),
+    ];
+    let integ = Integrator::new(oscillator(m, omega, zeta, 2), dt, 1e-10, 100, &mut supports);
+    assert_eq!(integ.dt(), dt);
+    let k_hat = m * (omega * omega + 2.0 * zeta * omega * 2.0 / dt + 4.0 / (dt * dt));
+    let g = integ.flexibility();
+    assert_eq!(g.len(), 12 * 12);
+    for a in 0..12 {
+        for b in 0..12 {
+            let expected = if a % 6 == UY && b % 6 == UY { 1.0 / k_hat } else { 0.0 };
+            assert!(
+                (g[a * 12 + b] - expected).abs() <= 1e-12 * (1.0 / k_hat),
+                "G[{a}][{b}] = {} vs {expected}",
+                g[a * 12 + b]
+            );
+        }
+    }
+}
+
+/// [`LinearModal`], the support-inactive run, with a static load set as a
+/// potential: the 0.2 kg, 30 Hz mode of the energy test (2 % damping)
+/// from its static deflection under 0.1 N plus a resonant 0.2 N: the input
+/// work against `g (L_n + L_n+1 - 2 L_s) / 2 dq` worked out from the modal
+/// displacements (1e-9 over 2000 steps), the mechanical energy at the
+/// start against `omega^2 q^2 / 2 - g L_s q`, and the balance `dE =
+/// input - damping` over the run (1e-9 of the input: round-off).
+#[test]
+fn the_linear_run_counts_the_static_load_as_a_potential() {
+    let (m, f1, zeta): (f64, f64, f64) = (0.2, 30.0, 0.02);
+    let omega = 2.0 * PI * f1;
+    let (l0, l1) = (0.1, 0.2);
+    let load = |t: f64| l0 + l1 * (omega * t).sin();
+    let dt = 1e-4;
+    let g = 1.0 / m.sqrt();
+    let q0 = l0 / (m * omega * omega) * m.sqrt();
+    let mut lin = LinearModal::new(&oscillator(m, omega, zeta, 1), dt, &[q0], &[0.0], &[load(0.0)]);
+    lin.set_static_loads(&[l0]);
+    let e0 = lin.mechanical_energy();
+    let expected_e0 = 0.5 * (omega * q0).powi(2) - g * l0 * q0;
+    assert!(
+        (e0 - expected_e0).abs() <= 1e-14 * expected_e0.abs(),
+        "{e0} vs {expected_e0}"
+    );
+    let mut input = 0.0;
+    for n in 0..2000 {
+        let (t0, t1) = (n as f64 * dt, (n + 1) as f64 * dt);
+        let q = lin.q()[0];
+        lin.step(&[load(t1)]);
+        input += g * (0.5 * (load(t0) + load(t1)) - l0) * (lin.q()[0] - q);
+        // the observed DOF is uy = q / sqrt(m)
+        assert!((lin.observed()[UY] - lin.q()[0] / m.sqrt()).abs() <= 1e-15 * lin.q()[0].abs().max(1e-12));
+    }
+    assert!(input > 0.0 && lin.energy.modal_damping_j > 0.0);
+    assert!(
+        (lin.energy.input_j - input).abs() <= 1e-9 * input,
+        "input {} vs {input}",
+        lin.energy.input_j
+    );
+    let balance = lin.mechanical_energy() - e0 - (lin.energy.input_j - lin.energy.modal_damping_j);
+    assert!(balance.abs() <= 1e-9 * input, "energy balance off by {balance:e} J");
 }

@@ -12,6 +12,10 @@ use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult};
 use fretsim_core::tube::{dof_index, Dof, Section};
 use std::f64::consts::PI;
 
+mod common;
+
+use common::forced_from_rest;
+
 const NODE: usize = canonical::HWD05_CANTILEVER_SUPPORT_NODE;
 const DT: f64 = 1e-4;
 
@@ -43,29 +47,6 @@ fn history_case(
 
 fn ei() -> f64 {
     canonical::HWD05_E_PA * Section::circular_tube(canonical::HWD05_OD_M, canonical::HWD05_WALL_M).second_moment_m4
-}
-
-/// Exact response of mode `(omega, zeta)` to the modal force `p sin(w t)`
-/// from rest at 0: the steady state `p Im(H e^{i w t})`, `H = 1 / (omega^2
-/// - w^2 + 2 i zeta omega w)`, plus the free decay that cancels it at t = 0.
-/// Returns `t -> (q, q')`.
-fn forced_from_rest(omega: f64, zeta: f64, p: f64, w: f64) -> impl Fn(f64) -> (f64, f64) {
-    let (dr, di) = (omega * omega - w * w, 2.0 * zeta * omega * w);
-    let d2 = dr * dr + di * di;
-    let (hr, hi) = (dr / d2, -di / d2);
-    let wd = omega * (1.0 - zeta * zeta).sqrt();
-    let s = zeta * omega;
-    // homogeneous part exp(-s t) (c1 cos wd t + c2 sin wd t)
-    let c1 = -p * hi;
-    let c2 = (-p * w * hr + s * c1) / wd;
-    move |t: f64| {
-        let (sw, cw) = (w * t).sin_cos();
-        let (sd, cd) = (wd * t).sin_cos();
-        let e = (-s * t).exp();
-        let q = p * (hr * sw + hi * cw) + e * (c1 * cd + c2 * sd);
-        let qd = p * w * (hr * cw - hi * sw) + e * (-s * (c1 * cd + c2 * sd) + wd * (-c1 * sd + c2 * cd));
-        (q, qd)
-    }
 }
 
 #[test]

@@ -16,6 +16,7 @@
 //! - the static start of a tube with a rigid-body mode;
 //! - W_tur of Eq. (30) counting the modes below the synthesis cut-off
 //!   only, with the cantilever's joint acceptances `2 sigma_n / beta_n L`;
+//! - F_tur of a measured history, its means removed;
 //! - the observer's outputs at the stride and progress fractions, the PSD
 //!   grid of docs/outputs.md, and a finite relative residual with no
 //!   input.
@@ -280,7 +281,8 @@ fn the_linear_runs_input_and_damping_powers_are_those_of_the_closed_form() {
 /// per plane is `[f_1, 5 f_1]`, a torsion mode (890 Hz, six times `5 f_1`)
 /// left out; `f_1` from the Euler-Bernoulli cantilever (`beta L =
 /// 1.8751`; the 30 Hermite elements are within 1e-8 of it at the first
-/// mode, tolerance 1e-6). A pinned-free tube's band starts at its first
+/// mode, tolerance 1e-6); the same limit when the torsion mode is the
+/// lowest mode of all. A pinned-free tube's band starts at its first
 /// elastic mode (`tan beta L = tanh beta L`, 3.9266), not at its rigid
 /// rotation (0 Hz), and its impact limit is half that mode's period.
 #[test]
@@ -298,6 +300,22 @@ fn the_default_impact_limit_and_psd_band_follow_the_flexural_modes() {
     let torsion = prep.basis.frequencies_hz.iter().copied().fold(0.0, f64::max);
     assert!(torsion > 5.0 * 5.0 * f1, "the torsion mode {torsion} Hz");
     assert!(rel(lo, f1) < 1e-6 && rel(hi, 5.0 * f1) < 1e-6, "band [{lo}, {hi}]");
+    assert!(rel(prep.impact_max_duration_s, 0.5 / f1) < 1e-6);
+    // a torsional inertia 1e4 times the tube's (a heavy attachment) puts
+    // the torsion mode below the first flexural one, at `sqrt(G J / I_t) /
+    // (4 L)` (linear elements: `(pi / 60)^2 / 24 = 1e-4` high, tolerance
+    // 1e-3): the limit still follows the flexural mode
+    let t = &mut case.tube;
+    t.torsional_inertia_kg_m *= 1e4;
+    let g = t.youngs_modulus_pa / (2.0 * (1.0 + t.poisson_ratio));
+    let f_t = (g * t.section.torsion_constant_m4 / t.torsional_inertia_kg_m).sqrt() / (4.0 * t.length_m());
+    let prep = simulation::prepare(&case).unwrap();
+    let lowest = prep.basis.frequencies_hz.iter().copied().fold(f64::INFINITY, f64::min);
+    eprintln!(
+        "heavy torsion: {f_t:.4} Hz (lowest mode {lowest:.4} Hz); impact limit {:.6e} s",
+        prep.impact_max_duration_s
+    );
+    assert!(rel(lowest, f_t) < 1e-3 && f_t < 0.5 * f1, "torsion {lowest} Hz");
     assert!(rel(prep.impact_max_duration_s, 0.5 / f1) < 1e-6);
 
     // pinned at the root (displacements and torsion held, slopes free)
@@ -504,5 +522,35 @@ fn with_no_input_the_energy_residual_is_finite() {
         e.relative_residual.is_finite() && e.relative_residual < 1e-12,
         "{}",
         e.relative_residual
+    );
+}
+
+/// F_tur of a measured history is the r.m.s. of its fluctuating part, the
+/// mean of each component removed: lift `c + a sin(2 pi 10 t)` and drag `s
+/// + b sin(2 pi 14 t)` over 0.5 s (whole periods of both) give `sqrt((a^2 +
+/// b^2) / 2)` whatever the means `c` and `s` (the 5001 samples' variance
+/// is `N / (N + 1)` of the sines', 2e-4 low; tolerance 1e-3). With the
+/// lift mean (0.3 N/m, larger than the lift's amplitude) left in or
+/// doubled, F_tur would be 0.33 or 0.62 N/m, not 0.15.
+#[test]
+fn f_tur_of_a_history_removes_the_mean_of_each_component() {
+    let (c, a, s, b) = (0.3, 0.2, 0.6, 0.06);
+    let dt = 1e-4;
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![], 2, 0.5, 1);
+    let time_s: Vec<f64> = (0..=5000).map(|k| k as f64 * dt).collect();
+    case.excitation.source = ForcingSource::History(ForceHistory {
+        fy_n_per_m: time_s.iter().map(|&t| c + a * (2.0 * PI * 10.0 * t).sin()).collect(),
+        fz_n_per_m: time_s.iter().map(|&t| s + b * (2.0 * PI * 14.0 * t).sin()).collect(),
+        time_s,
+    });
+    case.solver.dt_s = Some(dt);
+    let prep = simulation::prepare(&case).unwrap();
+    let forcing = simulation::forcing_records(&case, &prep).unwrap();
+    let want = ((a * a + b * b) / 2.0).sqrt();
+    eprintln!("F_tur {:.9e} N/m, closed form {want:.9e} N/m", forcing.f_tur_n_per_m);
+    assert!(
+        rel(forcing.f_tur_n_per_m, want) < 1e-3,
+        "{} vs {want}",
+        forcing.f_tur_n_per_m
     );
 }

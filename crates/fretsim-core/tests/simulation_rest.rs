@@ -19,7 +19,9 @@
 //! - F_tur of a measured history, its means removed;
 //! - the observer's outputs at the stride and progress fractions, the PSD
 //!   grid of docs/outputs.md, and a finite relative residual with no
-//!   input.
+//!   input;
+//! - the stored energy of a tube settling onto a bar against its static
+//!   equilibrium's potential energy (the contact spring counted once).
 
 mod common;
 
@@ -27,8 +29,8 @@ use common::beam::CANTILEVER;
 use common::forced_from_rest;
 use fretsim_core::canonical;
 use fretsim_core::case::{
-    Case, ContactModel, Damping, EdgeContact, FlexuralCount, ForceHistory, ForcingSource, InitialState, Spectrum,
-    Support,
+    Case, ContactModel, Damping, EdgeContact, FlexuralCount, ForceHistory, ForcingSource, Friction, InitialState,
+    Spectrum, Support,
 };
 use fretsim_core::simulation::{self, NoObserver, RunOptions, SimulationResult, StepView};
 use fretsim_core::tube::{dof_index, Dof, NodeConstraint, Section};
@@ -552,5 +554,74 @@ fn f_tur_of_a_history_removes_the_mean_of_each_component() {
         rel(forcing.f_tur_n_per_m, want) < 1e-3,
         "{} vs {want}",
         forcing.f_tur_n_per_m
+    );
+}
+
+/// The stored energy of the balance counts the contact springs' energy
+/// once, with the tube's: the cantilever (6 modes per plane, 30 %
+/// damping) at rest and undeflected at t = 0, when the static drag `q` is
+/// applied, falls onto a frictionless point bar at node 29 (normal +z, C
+/// = 30 um, K = 1e4 N/m) and settles there within the 0.3 s analysed from
+/// t = 0. Its total potential energy then is that of the static
+/// equilibrium on the bar: with the free deflection `w0` at the bar, the
+/// tube's flexibility `g = x^3 / (3 E I)` there and `d = (w0 - C) / (1 + K
+/// g)` the spring's compression, `-q^2 L^5 / (40 E I) + K d (w0 - C) / 2`
+/// (the free cantilever's `-q int w dx / 2` plus the support's share),
+/// of which the spring stores `K d^2 / 2`, 8 %. With no fluctuating force
+/// the input is 0, so the dissipated energy is minus that, and the
+/// residual is a round-off (measured 1.5e-19 J; tolerance 1e-9 of the
+/// energy; counting the spring's energy twice or not at all would leave
+/// `K d^2`, 3.5e-7 J). Tolerance 1e-3 on the stored and dissipated
+/// energies: the point flexibility of 6 modes per plane is about 1.5e-3
+/// short of the beam's (the modes' `1 / n^4` tail), which the support's
+/// share of the energy scales down (measured 7e-6 and 3e-5).
+#[test]
+fn the_stored_energy_counts_the_contact_springs_once() {
+    let q = canonical::hwd05_static_drag_n_per_m();
+    let (c, k) = (3e-5, 1e4);
+    let mut bar = canonical::support(NODE, canonical::bars_at_deg(&[90.0], c), ContactModel::Point);
+    bar.contact_stiffness_n_per_m = k;
+    bar.friction = Friction::None;
+    let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![bar], 6, 0.3, 1);
+    case.excitation.source = ForcingSource::Turbulence {
+        lift: None,
+        drag: None,
+        static_drag_n_per_m: q,
+        max_frequency_hz: None,
+    };
+    case.damping = Damping::Uniform(0.3);
+    case.solver.transient_s = 0.0;
+    case.solver.initial_state = InitialState::Rest;
+    let r = run(&case);
+    let e = &r.energy;
+    let l = case.tube.length_m();
+    let x = case.tube.node_x_m[NODE];
+    let w0 = canonical::cantilever_deflection(q, x, l, ei());
+    let g = x.powi(3) / (3.0 * ei());
+    let d = (w0 - c) / (1.0 + k * g);
+    let spring = 0.5 * k * d * (w0 - c);
+    let want = -q * q * l.powi(5) / (40.0 * ei()) + spring;
+    eprintln!(
+        "stored {:.7e} J (closed form {want:.7e} J, {:.1e}; spring {spring:.3e} J), dissipated {:.7e} J, input {:e} W, residual {:e} J; contact ratio {}",
+        e.stored_energy_change_j,
+        rel(e.stored_energy_change_j, want),
+        e.dissipated_power_w * case.solver.duration_s,
+        e.input_power_w,
+        e.relative_residual,
+        r.supports[0].total.contact_ratio
+    );
+    assert!(r.supports[0].total.contact_ratio > 0.9, "the tube rests on the bar");
+    assert!(
+        0.5 * k * d * d > 0.05 * want.abs(),
+        "the spring's energy {:e} J",
+        0.5 * k * d * d
+    );
+    assert!(rel(e.stored_energy_change_j, want) < 1e-3);
+    assert_eq!(e.input_power_w, 0.0);
+    assert!(rel(e.dissipated_power_w * case.solver.duration_s, -want) < 1e-3);
+    assert!(
+        e.relative_residual < 1e-12 * want.abs(),
+        "residual {:e} J",
+        e.relative_residual
     );
 }

@@ -625,3 +625,44 @@ fn the_stored_energy_counts_the_contact_springs_once() {
         e.relative_residual
     );
 }
+
+/// The relative residual of the energy balance is relative to the input
+/// (docs/outputs.md): a bookkeeping figure free of the force scale. The
+/// free cantilever (4 modes per plane, 1 % damping) under a flat lift
+/// and drag band, then the same with the spectra 2^40 times stronger:
+/// every force is 2^20 times larger, exactly (a power of two scales each
+/// product and sum without rounding anew, and `sqrt` of a power of four
+/// times `x` is the power of two times `sqrt(x)`), so every energy is 2^40
+/// times larger to the bit and the relative residual, a round-off, is the
+/// same number, not 2^40 (or 2^80) times it.
+#[test]
+fn the_relative_residual_is_free_of_the_force_scale() {
+    let band = |psd| Spectrum::FlatBand {
+        f_min_hz: 10.0,
+        f_max_hz: 500.0,
+        psd_n2_per_m2_per_hz: psd,
+    };
+    let residual = |scale: f64| {
+        let mut case = canonical::turbulence_case(canonical::hwd05_cantilever(), vec![], 4, 0.2, 3);
+        case.excitation.source = ForcingSource::Turbulence {
+            lift: Some(band(1e-4 * scale)),
+            drag: Some(band(2e-4 * scale)),
+            static_drag_n_per_m: 0.0,
+            max_frequency_hz: None,
+        };
+        case.solver.dt_s = Some(1e-4);
+        case.solver.transient_s = 0.05;
+        let e = run(&case).energy;
+        (e.input_power_w, e.relative_residual)
+    };
+    let s = 2f64.powi(40);
+    let (p1, r1) = residual(1.0);
+    let (p2, r2) = residual(s);
+    eprintln!(
+        "input {p1:e} W, residual {r1:e}; scaled: input {p2:e} W ({} times), residual {r2:e}",
+        p2 / p1
+    );
+    assert_eq!(p2, s * p1, "the forces did not scale exactly");
+    assert!(r1 > 0.0 && r1 < 1e-9, "{r1}");
+    assert_eq!(r2, r1);
+}

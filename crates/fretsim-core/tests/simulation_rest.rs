@@ -345,7 +345,7 @@ fn the_default_impact_limit_and_psd_band_follow_the_flexural_modes() {
 /// `L / c` (linear elements with consistent mass: `(pi / 30)^2 / 24 =
 /// 5e-4` high at 30 elements, tolerance 1e-3), not the duration, and the
 /// PSD band is empty. With flexural modes, the static start leaves the
-/// rigid mode at 0 (it takes no drag) and the linear run rests in the
+/// rigid mode at 0 (it takes no drag) and both runs rest in the
 /// cantilever's static deflection `q x^2 (6 L^2 - 4 L x + x^2) / (24 E I)`
 /// (12 modes per plane: the truncation of `d_rsi.rs`, 1e-6).
 #[test]
@@ -383,13 +383,16 @@ fn a_rigid_axial_mode_sets_neither_the_impact_limit_nor_the_static_start() {
     case.solver.dt_s = Some(1e-4);
     let prep = simulation::prepare(&case).unwrap();
     assert!(prep.basis.frequencies_hz.contains(&0.0));
-    let forcing = simulation::forcing_records(&case, &prep).unwrap();
-    let lin = simulation::linear_run(&case, &prep, &forcing);
     let x = case.tube.node_x_m[NODE];
     let w = canonical::cantilever_deflection(q, x, l, ei());
-    let d = lin.d_rsi_m()[0];
-    eprintln!("d_rsi {d:.9e} m, static deflection {w:.9e} m");
+    // both runs (the support displacements of the linear one see the
+    // flexural modes only; the nonlinear run steps every mode and stops
+    // on a non-finite one)
+    let r = run(&case);
+    let (d, m) = (r.supports[0].d_rsi_m, r.supports[0].mean_displacement_m.z);
+    eprintln!("d_rsi {d:.9e} m, nonlinear run's mean {m:.9e} m, static deflection {w:.9e} m");
     assert!(rel(d, w) < 1e-6, "d_rsi {d:e} vs {w:e}");
+    assert!(rel(m, w) < 1e-6, "mean {m:e} vs {w:e}");
 }
 
 /// W_tur of HWD05 Eq. (30), `sum_i S(f_i) J_i^2 L / (4 m)`, counts the

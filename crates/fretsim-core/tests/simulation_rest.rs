@@ -531,12 +531,13 @@ fn with_no_input_the_energy_residual_is_finite() {
 }
 
 /// F_tur of a measured history is the r.m.s. of its fluctuating part, the
-/// mean of each component removed: lift `c + a sin(2 pi 10 t)` and drag `s
-/// + b sin(2 pi 14 t)` over 0.5 s (whole periods of both) give `sqrt((a^2 +
-/// b^2) / 2)` whatever the means `c` and `s` (the 5001 samples' variance
-/// is `N / (N + 1)` of the sines', 2e-4 low; tolerance 1e-3). With the
-/// lift mean (0.3 N/m, larger than the lift's amplitude) left in or
-/// doubled, F_tur would be 0.33 or 0.62 N/m, not 0.15.
+/// mean of each component removed: lift `c + a sin(2 pi 10 t)` and drag
+/// `s + b sin(2 pi 14 t)` over 0.5 s (whole periods of both) give
+/// `sqrt((a^2 + b^2) / 2)` whatever the means `c` and `s` (the 5001
+/// samples' variance is `N / (N + 1)` of the sines', 2e-4 low; measured
+/// 1e-4 in F_tur, tolerance 1e-3). With the lift mean (0.3 N/m, larger
+/// than the lift's amplitude) left in or doubled, F_tur would be 0.33 or
+/// 0.62 N/m, not 0.15.
 #[test]
 fn f_tur_of_a_history_removes_the_mean_of_each_component() {
     let (c, a, s, b) = (0.3, 0.2, 0.6, 0.06);

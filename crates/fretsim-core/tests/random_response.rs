@@ -83,6 +83,8 @@ fn energy_balance(static_drag: f64) {
         tur * 100.0,
         e.relative_residual
     );
+    // (relative errors of positive powers: a negative one would pass them)
+    assert!(e.input_power_w > 0.0 && r.forcing.w_tur_w > 0.0);
     assert!(bal < 0.02, "input and dissipated power differ by {:.2} %", bal * 100.0);
     assert!(tur < 0.05, "input power differs from W_tur by {:.2} %", tur * 100.0);
     assert!(

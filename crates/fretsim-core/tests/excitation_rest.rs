@@ -107,11 +107,23 @@ fn piecewise_variance_is_the_sum_of_its_two_power_laws() {
             "beta2 {beta2}"
         );
     }
-    // f_max below the cut-off to any f_max: the low law alone, also to
-    // infinity with beta2 <= 1 it is the high law that diverges, not the
-    // low one; beta1 >= 1 diverges at 0 whatever f_max
+    // beta1 >= 1 diverges at 0 whatever f_max
     assert_eq!(piecewise(1.0, 3.5).variance(&flow, 1.0), f64::INFINITY);
     assert_eq!(piecewise(1.5, 3.5).variance(&flow, 1.0), f64::INFINITY);
+    // unless there is no low law (phi01 = 0): the high law alone
+    for beta1 in [0.5, 1.0, 1.5] {
+        let s = Spectrum::PiecewisePower {
+            reduced_cutoff: fr_c,
+            phi01: 0.0,
+            beta1,
+            phi02,
+            beta2: 3.5,
+        };
+        assert_eq!(s.variance(&flow, 0.1 / t_ref(&flow)), 0.0, "beta1 {beta1}");
+        let want = q2(&flow) * power_law_integral(phi02, 3.5, fr_c, 0.8);
+        let got = s.variance(&flow, 0.8 / t_ref(&flow));
+        assert!(rel(got, want) < ANALYTIC_TOL, "beta1 {beta1}: {got} vs {want}");
+    }
 }
 
 #[test]

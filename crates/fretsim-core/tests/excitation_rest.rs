@@ -11,7 +11,9 @@
 use std::f64::consts::PI;
 
 use fretsim_core::case::{FlowConditions, Spectrum};
-use fretsim_core::excitation::{self, ExcitationError};
+use fretsim_core::excitation::{self, ExcitationError, BLOCK_WORD_STRIDE};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha20Rng;
 
 /// The paper's air flow.
 fn air() -> FlowConditions {
@@ -373,6 +375,11 @@ fn a_plan_shorter_than_four_samples_is_refused() {
     let plan = planner.plan_fft_inverse(4);
     let r = excitation::synthesise_planned(&*plan, &band(0.0, 400.0, 0.25), &air(), 1e-3, 400.0, 1, 0, 0).unwrap();
     assert!(rel(r.target_variance, 0.25 * 250.0) < 1e-15);
+    let r =
+        excitation::synthesise_block(&mut planner, &band(0.0, 400.0, 0.25), &air(), 4, 1e-3, 400.0, 1, 0, 2).unwrap();
+    assert!(rel(r.target_variance, 0.25 * 250.0) < 1e-15);
+    let r = excitation::synthesise(&band(0.0, 400.0, 0.25), &air(), 4, 1e-3, 400.0, 1, 0).unwrap();
+    assert!(rel(r.target_variance, 0.25 * 250.0) < 1e-15);
 }
 
 #[test]
@@ -582,4 +589,45 @@ fn the_cursor_follows_jumps_back_and_forth_and_a_second_history() {
     assert_eq!(cur.value(&t2, &v2, 1.75), 2.0);
     assert_eq!(cur.value(&t2, &v2, 2.0), 4.0);
     assert_eq!(cur.value(&t, &v, 9.9), v[99]);
+}
+
+#[test]
+fn block_j_is_the_cosine_sum_of_the_phases_from_word_j_times_the_stride() {
+    // the documented phase sequence: ChaCha20 of the seed, the stream, from
+    // word j 2^40, one f64 draw per bin k = 1, 2, ..., K; the record
+    // F(t_n) = sum_k sqrt(2 S(f_k) df) cos(2 pi f_k t_n + phi_k)
+    let flow = air();
+    let s = smooth(2.7);
+    let (n, dt, f_max, seed, stream) = (96usize, 1e-3, 300.0, 42u64, 3u64);
+    let df = 1.0 / (n as f64 * dt);
+    let k_max = (f_max / df).floor() as usize; // 28
+    let mut planner = excitation::RealFftPlanner::<f64>::new();
+    for block in [0u64, 1, 2] {
+        let rec = excitation::synthesise_block(&mut planner, &s, &flow, n, dt, f_max, seed, stream, block).unwrap();
+        let mut rng = ChaCha20Rng::seed_from_u64(seed);
+        rng.set_stream(stream);
+        rng.set_word_pos(u128::from(block) * BLOCK_WORD_STRIDE);
+        let comps: Vec<(f64, f64, f64)> = (1..=k_max)
+            .map(|k| {
+                let phi = 2.0 * PI * rng.random::<f64>();
+                let f = k as f64 * df;
+                ((2.0 * s.psd(f, &flow) * df).sqrt(), f, phi)
+            })
+            .collect();
+        let scale: f64 = comps.iter().map(|c| c.0).sum();
+        let worst = rec
+            .samples
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let t = i as f64 * dt;
+                let direct: f64 = comps.iter().map(|&(a, f, p)| a * (2.0 * PI * f * t + p).cos()).sum();
+                (x - direct).abs()
+            })
+            .fold(0.0, f64::max);
+        // round-off of a 96-point FFT and of 28 cosines: 1e-12 of the
+        // sum of the amplitudes
+        assert!(worst < 1e-12 * scale, "block {block}: worst {worst}, scale {scale}");
+    }
+    assert_eq!(BLOCK_WORD_STRIDE, 1u128 << 40);
 }

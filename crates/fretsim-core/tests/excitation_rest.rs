@@ -210,6 +210,19 @@ fn smooth_variance_against_elementary_integrals() {
             "beta {beta}"
         );
     }
+    // far beyond the roll-off (X = 1e14 and 1e20, f_max 5e14 and 5e20 Hz): the
+    // integral to infinity less the tail, atan X = pi/2 - atan(1/X) for
+    // beta = 2 and, for beta = 2.7, a tail X^-1.7 / 1.7 below 1e-20
+    let b = 2.7;
+    let to_inf = (PI / b) / (PI / b).sin();
+    for x in [1e14, 1e20] {
+        let got = smooth(2.0).variance(&flow, f_of(x));
+        let want = scale * (PI / 2.0 - (1.0 / x).atan());
+        assert!(rel(got, want) < tol, "beta 2, X {x}: {got} vs {want}");
+        let got = smooth(b).variance(&flow, f_of(x));
+        let want = scale * (to_inf - x.powf(1.0 - b) / (b - 1.0));
+        assert!(rel(got, want) < tol, "beta 2.7, X {x}: {got} vs {want}");
+    }
 }
 
 #[test]

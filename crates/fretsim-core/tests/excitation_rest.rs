@@ -514,6 +514,40 @@ fn welch_refuses_what_it_cannot_estimate_and_raises_short_segments() {
 }
 
 #[test]
+fn two_samples_are_one_segment_of_dc_and_nyquist() {
+    // x = (1, 4): after the mean, (-1.5, 1.5); the window (0, 1) leaves
+    // (0, 1.5), X_0 = 1.5, X_1 = -1.5, neither doubled:
+    // P_0 = P_1 = 1.5^2 dt / (sum w^2 = 1)
+    let dt = 1e-3;
+    let want = 1.5f64.powi(2) * dt;
+    let (f, p) = excitation::welch_psd(&[1.0, 4.0], dt, 64);
+    assert_eq!(f, vec![0.0, 500.0]);
+    assert!(rel(p[0], want) < 1e-15 && rel(p[1], want) < 1e-15, "{p:?} vs {want}");
+    let mut acc = excitation::WelchAccumulator::new(2, dt, 64);
+    acc.push(1.0);
+    acc.push(4.0);
+    assert_eq!(acc.finish(), (f, p));
+}
+
+#[test]
+fn samples_past_the_announced_length_start_no_segment() {
+    // 95 samples in segments of 64 (step 32): one segment, [0, 64); a 96th
+    // sample would end a second one, [32, 96), and must be ignored
+    let x = wobble(96);
+    let mut acc = excitation::WelchAccumulator::new(95, 1e-3, 64);
+    x[..95].iter().for_each(|&v| acc.push(v));
+    acc.push(1e9);
+    let shown = format!("{acc:?}");
+    assert!(shown.contains("seen: 95") && shown.contains("segments: 1"), "{shown}");
+    assert_eq!(acc.finish(), excitation::welch_psd(&x[..95], 1e-3, 64));
+    let (want, n_seg) = windowed_power(&x[..95], 64, 32);
+    assert_eq!(n_seg, 1);
+    let (f, p) = acc.finish();
+    let total: f64 = p.iter().sum::<f64>() * f[1];
+    assert!(rel(total, want) < 1e-12, "{total} vs {want}");
+}
+
+#[test]
 fn the_online_estimate_waits_for_a_whole_segment_and_reports_its_progress() {
     let x = wobble(200);
     let mut acc = excitation::WelchAccumulator::new(200, 1e-3, 64);

@@ -635,8 +635,10 @@ fn history_interpolation_and_cursor() {
 // quadrature reaches (see docs/testing.md).
 
 /// `integrate_panels` meets the relative tolerance it is given, on
-/// integrands whose integrals are known: `sqrt x` on [0, 1] (2/3; its slope
-/// is infinite at 0), `sin` on [0, pi] (2), `1 / (1 + x^2)` on panels
+/// integrands whose integrals are known: `sqrt x` and its mirror image
+/// `sqrt(1 - x)` on [0, 1] (2/3; the slope is infinite at an end, so the
+/// recursion goes deepest along that end, to its depth limit), `sin` on
+/// [0, pi] (2), `1 / (1 + x^2)` on panels
 /// [0, 1, 3, 10] (atan 10), `x^-1/2` from 1e-8 in dyadic panels
 /// (2 (1 - 1e-4)). A loose tolerance must still be met: the tolerance of
 /// each panel is scaled by a rough estimate of the whole integral.
@@ -650,8 +652,9 @@ fn panel_quadrature_meets_its_relative_tolerance() {
         .chain((0..27).map(|k| 1e-8 * 2f64.powi(k + 1)).take_while(|&e| e < 1.0))
         .chain(std::iter::once(1.0))
         .collect();
-    let cases: [(&dyn Fn(f64) -> f64, Vec<f64>, f64); 4] = [
+    let cases: [(&dyn Fn(f64) -> f64, Vec<f64>, f64); 5] = [
         (&|x: f64| x.sqrt(), vec![0.0, 1.0], 2.0 / 3.0),
+        (&|x: f64| (1.0 - x).sqrt(), vec![0.0, 1.0], 2.0 / 3.0),
         (&|x: f64| x.sin(), vec![0.0, PI], 2.0),
         (&|x: f64| 1.0 / (1.0 + x * x), vec![0.0, 1.0, 3.0, 10.0], 10f64.atan()),
         (&|x: f64| 1.0 / x.sqrt(), dyadic, 2.0 * (1.0 - 1e-4)),

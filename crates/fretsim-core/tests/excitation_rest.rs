@@ -271,7 +271,8 @@ fn tabulated_variance_of_inverse_frequency_and_zero_ends() {
 #[test]
 fn a_normalised_spectrum_names_the_flow_quantity_it_cannot_use() {
     let flow = air();
-    let cases: [(&str, fn(&mut FlowConditions) -> &mut f64); 3] = [
+    type Field = fn(&mut FlowConditions) -> &mut f64;
+    let cases: [(&str, Field); 3] = [
         ("density (kg/m^3)", |f| &mut f.density_kg_per_m3),
         ("velocity (m/s)", |f| &mut f.velocity_m_per_s),
         ("diameter (m)", |f| &mut f.diameter_m),

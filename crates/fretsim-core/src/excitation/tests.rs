@@ -652,7 +652,8 @@ fn panel_quadrature_meets_its_relative_tolerance() {
         .chain((0..27).map(|k| 1e-8 * 2f64.powi(k + 1)).take_while(|&e| e < 1.0))
         .chain(std::iter::once(1.0))
         .collect();
-    let cases: [(&dyn Fn(f64) -> f64, Vec<f64>, f64); 5] = [
+    type Integrand<'a> = &'a dyn Fn(f64) -> f64;
+    let cases: [(Integrand, Vec<f64>, f64); 5] = [
         (&|x: f64| x.sqrt(), vec![0.0, 1.0], 2.0 / 3.0),
         (&|x: f64| (1.0 - x).sqrt(), vec![0.0, 1.0], 2.0 / 3.0),
         (&|x: f64| x.sin(), vec![0.0, PI], 2.0),

@@ -104,8 +104,8 @@ pub(super) const ESTIMATE_MAX_CONTRACTION: f64 = 0.2;
 /// Whether the fixed-point iterate `F(f_k)` meets the force tolerance:
 /// `dn = |F(f_k) - f_k|^2`, `fnrm = |F(f_k)|^2`, `d_prev` the `dn` of the
 /// iteration before (infinite at the first), `floor` the contraction of
-/// earlier steps ([`Contractions::floor`]). Either the change itself is within `eps_F` (Sect. 2.3), or
-/// the error bound of a contraction with factor `rho`,
+/// earlier steps ([`Contractions::floor`]). Either the change itself is
+/// within `eps_F` (Sect. 2.3), or the error bound of a contraction with factor `rho`,
 /// `|F(f_k) - f*| <= rho / (1 - rho) |F(f_k) - f_k|`, is: `rho` the larger
 /// of the measured ratio `|F(f_k) - f_k| / |f_k - f_k-1|` and the earlier
 /// step's, used only while below [`ESTIMATE_MAX_CONTRACTION`]. Same
@@ -200,12 +200,12 @@ impl Contractions {
     /// least the largest of the window; 1 (no estimate) while the window
     /// holds none. (The factor last measured may be a step's ratio of its
     /// second residual to its first, which underestimates the slowest
-    /// direction, see above: with it alone as the floor, forces accepted
-    /// at the second evaluation came up to 2.4 eps_F off the fixed point
-    /// with stick-slip in a V where the window's floor keeps two of the
-    /// three pulls within 0.99, tests/first_iteration.rs, and up to 2.97
-    /// eps_F in the first steps of the paper's pressed lattice, at the
-    /// same evaluations per step, docs/theory.md §4.)
+    /// direction, see above. With it alone as the floor, forces accepted
+    /// at the second evaluation came up to 2.39 eps_F off the fixed point
+    /// with stick-slip in a V (0.99 with this floor, but 2.26 at the
+    /// strongest pull; tests/first_iteration.rs) and up to 2.97 eps_F in
+    /// the first steps of the paper's pressed lattice (1.99 with this
+    /// floor), at the same evaluations per step; docs/theory.md §4.)
     pub(super) fn floor(&self) -> f64 {
         if self.filled == 0 {
             return 1.0;

@@ -13,6 +13,12 @@ use fretsim_core::tube::{Dof, DOF_PER_NODE};
 const C: f64 = 1.0e-5; // clearance (m)
 const KG: f64 = 2.0e8; // gap stiffness (N/m^2)
 const W: f64 = 0.015; // support width (m)
+/// Force-balance friction, mu = 0.1.
+const FBFM: Friction = Friction::ForceBalance {
+    mu_static: 0.1,
+    mu_dynamic: 0.1,
+    v0_m_per_s: 1e-4,
+};
 
 fn width_support(law: EdgeContact) -> SupportContact {
     let tube = canonical::hwd05_two_span();
@@ -170,14 +176,7 @@ fn contact_and_friction_are_passive_in_the_pressed_lattice() {
                 damping_n_s_per_m: 0.0,
             },
         ),
-        (
-            "FBFM",
-            Friction::ForceBalance {
-                mu_static: 0.1,
-                mu_dynamic: 0.1,
-                v0_m_per_s: 1e-4,
-            },
-        ),
+        ("FBFM", FBFM),
     ];
     // issue cases A (C = 2.43e-6 m, w = 15 mm) and B (C = 1.96e-7 m)
     for clearance in [2.43e-6, 1.96e-7] {
@@ -256,12 +255,7 @@ impl simulation::Observer for FrictionWatch {
 /// W of contact power with no input over a 2 s run, a passivity warning.
 #[test]
 fn a_tube_seated_by_the_static_drag_alone_keeps_no_friction() {
-    let fbfm = Friction::ForceBalance {
-        mu_static: 0.1,
-        mu_dynamic: 0.1,
-        v0_m_per_s: 1e-4,
-    };
-    let mut case = pressed_lattice(fbfm, 2.43e-6, 1);
+    let mut case = pressed_lattice(FBFM, 2.43e-6, 1);
     if let ForcingSource::Turbulence { lift, drag, .. } = &mut case.excitation.source {
         *lift = None;
         *drag = None;
@@ -306,13 +300,8 @@ fn a_tube_seated_by_the_static_drag_alone_keeps_no_friction() {
 /// itself converges.
 #[test]
 fn few_modes_in_the_pressed_lattice_converge_and_stay_passive() {
-    let fbfm = Friction::ForceBalance {
-        mu_static: 0.1,
-        mu_dynamic: 0.1,
-        v0_m_per_s: 1e-4,
-    };
     for per_plane in [1usize, 2, 3, 6] {
-        let mut case = pressed_lattice(fbfm, 2.43e-6, 3);
+        let mut case = pressed_lattice(FBFM, 2.43e-6, 3);
         case.modes.flexural = fretsim_core::case::FlexuralCount::PerPlane(per_plane);
         // the default rule: the paper's (a tenth of the highest mode's
         // period, 3.6 ms with one mode) would step over whole contacts

@@ -17,6 +17,12 @@ const M: f64 = 1.0; // kg (the carrier's unit modal mass)
 const K: f64 = 1.0e7; // N/m
 const FN: f64 = 10.0; // N
 const EPS_F: f64 = 1.0e-4;
+/// Force-balance friction, mu = 0.1.
+const FBFM: Friction = Friction::ForceBalance {
+    mu_static: 0.1,
+    mu_dynamic: 0.1,
+    v0_m_per_s: 1e-4,
+};
 
 /// The step of contraction factor `rho = K dt^2 / (4 m)` on the stop.
 fn dt_for(rho: f64) -> f64 {
@@ -94,6 +100,27 @@ fn press(a: f64, p: f64) -> impl Fn(f64) -> [f64; 2] {
     }
 }
 
+/// Point stops of stiffness K on the unit mass, no impact damping, at
+/// `(normal angle in deg, clearance in m)` each.
+fn stops(name: &str, bars: &[(f64, f64)], friction: Friction) -> SupportContact {
+    let geometry = SupportGeometry::Bars(
+        bars.iter()
+            .map(|&(deg, c)| Bar {
+                normal_angle_rad: deg.to_radians(),
+                clearance_m: c,
+            })
+            .collect(),
+    );
+    let s = Support {
+        name: name.into(),
+        contact_stiffness_n_per_m: K,
+        damping_alpha_s_per_m: 0.0,
+        friction,
+        ..support(0, geometry, ContactModel::Point)
+    };
+    SupportContact::new(&single_node(), &s)
+}
+
 /// A linear stop without friction or damping: the step's map `f -> F(f)`
 /// is affine with the factor `K G = rho`, so the estimate is exact and the
 /// accepted force is within eps_F of the fixed point. The steps accepted
@@ -135,12 +162,7 @@ fn a_linear_stop_accepts_after_one_evaluation_within_the_tolerance() {
 /// underestimate, the friction cases reached 4.0 eps_F.
 #[test]
 fn damping_and_stick_slip_keep_the_accepted_force_within_the_tolerance() {
-    let fbfm = Friction::ForceBalance {
-        mu_static: 0.1,
-        mu_dynamic: 0.1,
-        v0_m_per_s: 1e-4,
-    };
-    let runs: Vec<_> = [(Friction::None, 0.5, 0.0), (fbfm, 0.0, 0.15), (fbfm, 0.5, 0.15)]
+    let runs: Vec<_> = [(Friction::None, 0.5, 0.0), (FBFM, 0.0, 0.15), (FBFM, 0.5, 0.15)]
         .into_iter()
         .map(|(friction, alpha, pull)| {
             let r = pressed_mass(friction, alpha, 0.02, press(0.5, pull), 3000);
@@ -170,26 +192,7 @@ fn damping_and_stick_slip_keep_the_accepted_force_within_the_tolerance() {
 /// rho = 0.02; 0.96 now).
 #[test]
 fn a_second_stop_engaging_keeps_the_accepted_force_within_the_tolerance() {
-    let two_stops = |c2: f64| {
-        let geometry = SupportGeometry::Bars(vec![
-            Bar {
-                normal_angle_rad: 0.0,
-                clearance_m: 0.0,
-            },
-            Bar {
-                normal_angle_rad: 0.0,
-                clearance_m: c2,
-            },
-        ]);
-        let stops = Support {
-            name: "two stops".into(),
-            contact_stiffness_n_per_m: K,
-            damping_alpha_s_per_m: 0.0,
-            friction: Friction::None,
-            ..support(0, geometry, ContactModel::Point)
-        };
-        SupportContact::new(&single_node(), &stops)
-    };
+    let two_stops = |c2: f64| stops("two stops", &[(0.0, 0.0), (0.0, c2)], Friction::None);
     for (rho, behind) in [(0.02, 1.2), (0.02, 1.05), (0.05, 1.1)] {
         // the static press puts the mass FN / K onto the first stop
         let r = pressed_on(two_stops(behind * FN / K), rho, press(0.5, 0.0), 6000);
@@ -225,29 +228,7 @@ fn a_second_stop_engaging_keeps_the_accepted_force_within_the_tolerance() {
 /// after one evaluation where the contraction is fast.
 #[test]
 fn stick_slip_in_a_v_keeps_the_accepted_force_close_to_the_tolerance() {
-    let fbfm = Friction::ForceBalance {
-        mu_static: 0.1,
-        mu_dynamic: 0.1,
-        v0_m_per_s: 1e-4,
-    };
-    let v_support = || {
-        let bar = |deg: f64| Bar {
-            normal_angle_rad: deg.to_radians(),
-            clearance_m: 0.0,
-        };
-        let v = Support {
-            name: "v".into(),
-            contact_stiffness_n_per_m: K,
-            damping_alpha_s_per_m: 0.0,
-            friction: fbfm,
-            ..support(
-                0,
-                SupportGeometry::Bars(vec![bar(30.0), bar(150.0)]),
-                ContactModel::Point,
-            )
-        };
-        SupportContact::new(&single_node(), &v)
-    };
+    let v_support = || stops("v", &[(30.0, 0.0), (150.0, 0.0)], FBFM);
     // at rest in the V under the static press: u_z = 2 FN / K compresses
     // each bar by n_z u_z = FN / K (normal force FN, whose z components
     // FN / 2 add up to the press)

@@ -423,8 +423,7 @@ pub(super) fn summarise(
     // stored energies and work that are accurate to eps_F, and round-off of
     // either sign)
     let input_w = nl.energy.input_power_w;
-    let record_s = (prep.n_steps - prep.first_analysed_step).max(1) as f64 * prep.dt_s;
-    let floor = (0.01 * input_w.abs()).max(case.solver.tolerance * nl.contact_energy_scale_j / record_s);
+    let floor = (0.01 * input_w.abs()).max(case.solver.tolerance * nl.contact_energy_scale_j / t);
     if nl.energy.contact_dissipated_power_w < -floor {
         let edge_laws: Vec<&str> = case
             .supports
@@ -515,7 +514,7 @@ pub(super) fn summarise(
     // a record that is not yet stationary: the tube's stored energy still
     // changes by much of the input work (the start-up transient decays
     // with 1 / (zeta omega) of the lowest mode)
-    let analysed_s = (prep.n_steps - prep.first_analysed_step) as f64 * prep.dt_s;
+    let analysed_s = analysed as f64 * prep.dt_s;
     let input_j = nl.energy.input_power_w * analysed_s;
     if input_j > 0.0 && nl.energy.stored_energy_change_j.abs() > 0.25 * input_j {
         let decay = prep
